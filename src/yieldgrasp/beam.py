@@ -1,0 +1,584 @@
+"""Beam mechanics: section properties, stresses, deflection, twist, yield criteria and the failure wrench.
+
+Stage 1 of the pipeline (paper eq. 1-7 and Sec. III-B). Frames and units: the object frame sits on the beam
+axis at the grasp station, z along the beam axis (away from the root), x and y in the cross-section. A wrench
+``w = [f_x, f_y, f_z, m_x, m_y, m_z]`` (N, N*m) is the external load the grasp must balance there, the paper's
+``w_d`` (eq. 8: ``w = -G f``); the beam carries the same magnitudes. All quantities are SI.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from scipy.integrate import solve_bvp
+
+from yieldgrasp.exceptions import FailureUnreachableError, ScenarioError
+
+Criterion = Literal["tresca", "von_mises"]
+SectionShape = Literal["circle", "hollow_circle", "rectangle"]
+
+#: Factor on tau^2 in the equivalent stress: Tresca (maximum shear stress, eq. 7) and von Mises.
+CRITERION_SHEAR_FACTOR = {"tresca": 4.0, "von_mises": 3.0}
+
+
+@dataclass(frozen=True)
+class Section:
+    """A beam cross-section.
+
+    Attributes:
+        shape: ``circle``, ``hollow_circle`` or ``rectangle``.
+        radius_m: Outer radius (circle, hollow circle).
+        inner_radius_m: Inner radius (hollow circle).
+        width_m: Size along the object x axis (rectangle).
+        height_m: Size along the object y axis (rectangle), the bending direction of a force along y.
+    """
+
+    shape: SectionShape
+    radius_m: float = 0.0
+    inner_radius_m: float = 0.0
+    width_m: float = 0.0
+    height_m: float = 0.0
+
+    @property
+    def area_m2(self) -> float:
+        """Cross-section area A (m^2)."""
+        if self.shape == "circle":
+            return math.pi * self.radius_m**2
+        if self.shape == "hollow_circle":
+            return math.pi * (self.radius_m**2 - self.inner_radius_m**2)
+        return self.width_m * self.height_m
+
+    @property
+    def second_moment_x_m4(self) -> float:
+        """I_xx = integral of y^2 dA (m^4): bending by a force along y (paper eq. 1)."""
+        if self.shape == "circle":
+            return math.pi * self.radius_m**4 / 4.0
+        if self.shape == "hollow_circle":
+            return math.pi * (self.radius_m**4 - self.inner_radius_m**4) / 4.0
+        return self.width_m * self.height_m**3 / 12.0
+
+    @property
+    def second_moment_y_m4(self) -> float:
+        """I_yy = integral of x^2 dA (m^4): bending by a force along x."""
+        if self.shape == "rectangle":
+            return self.height_m * self.width_m**3 / 12.0
+        return self.second_moment_x_m4
+
+    @property
+    def outer_fibre_y_m(self) -> float:
+        """Distance c from the neutral axis to the outer fibre along y (m), eq. (3)."""
+        return self.height_m / 2.0 if self.shape == "rectangle" else self.radius_m
+
+    @property
+    def outer_fibre_x_m(self) -> float:
+        """Distance from the neutral axis to the outer fibre along x (m)."""
+        return self.width_m / 2.0 if self.shape == "rectangle" else self.radius_m
+
+    @property
+    def torsion_constant_m4(self) -> float:
+        """Torsion constant J (m^4): polar moment for round sections, Saint-Venant's for the rectangle."""
+        if self.shape == "circle":
+            return math.pi * self.radius_m**4 / 2.0
+        if self.shape == "hollow_circle":
+            return math.pi * (self.radius_m**4 - self.inner_radius_m**4) / 2.0
+        a, b = max(self.width_m, self.height_m), min(self.width_m, self.height_m)
+        n = np.arange(1, 200, 2, dtype=float)
+        series = np.sum(np.tanh(n * math.pi * a / (2.0 * b)) / n**5)
+        return a * b**3 / 3.0 * (1.0 - 192.0 * b / (math.pi**5 * a) * series)
+
+    @property
+    def torsion_modulus_m3(self) -> float:
+        """Z_t such that the largest torsional shear stress is T / Z_t (m^3), eq. (6).
+
+        Round sections: J / c. Rectangle: Saint-Venant's series solution, the largest stress at the middle of
+        the long side, ``tau_max = T b / J * (1 - 8/pi^2 sum_{n odd} 1 / (n^2 cosh(n pi a / 2b)))``.
+        """
+        if self.shape in ("circle", "hollow_circle"):
+            return self.torsion_constant_m4 / self.radius_m
+        a, b = max(self.width_m, self.height_m), min(self.width_m, self.height_m)
+        n = np.arange(1, 200, 2, dtype=float)
+        factor = 1.0 - 8.0 / math.pi**2 * np.sum(1.0 / (n**2 * np.cosh(n * math.pi * a / (2.0 * b))))
+        return self.torsion_constant_m4 / (b * factor)
+
+    @property
+    def characteristic_radius_m(self) -> float:
+        """Largest distance of the section boundary from the axis (m): the lever arm of surface forces."""
+        if self.shape == "rectangle":
+            return 0.5 * math.hypot(self.width_m, self.height_m)
+        return self.radius_m
+
+
+@dataclass(frozen=True)
+class Material:
+    """An isotropic material.
+
+    Attributes:
+        youngs_modulus_pa: E (Pa).
+        shear_modulus_pa: G, the paper's modulus of rigidity R in eq. (5) (Pa).
+        yield_strength_pa: S_y, tensile yield strength (Pa).
+        density_kg_m3: Mass density (kg/m^3).
+    """
+
+    youngs_modulus_pa: float
+    shear_modulus_pa: float
+    yield_strength_pa: float
+    density_kg_m3: float
+
+    @property
+    def poisson_ratio(self) -> float:
+        """nu = E / (2 G) - 1 (isotropic relation)."""
+        return self.youngs_modulus_pa / (2.0 * self.shear_modulus_pa) - 1.0
+
+
+@dataclass(frozen=True)
+class Beam:
+    """A straight cantilever clamped at its root and grasped at ``grasp_station_m`` from the root.
+
+    Attributes:
+        section: Cross-section.
+        material: Material.
+        length_m: Beam length (m).
+        grasp_station_m: Distance from the root to the grasp (m), the lever arm l of eq. (2) and (5).
+    """
+
+    section: Section
+    material: Material
+    length_m: float
+    grasp_station_m: float
+
+    @property
+    def bending_stiffness_n_m2(self) -> float:
+        """E * I_xx (N*m^2)."""
+        return self.material.youngs_modulus_pa * self.section.second_moment_x_m4
+
+    @property
+    def torsional_stiffness_n_m2(self) -> float:
+        """G * J (N*m^2)."""
+        return self.material.shear_modulus_pa * self.section.torsion_constant_m4
+
+    @property
+    def mass_kg(self) -> float:
+        """Beam mass (kg)."""
+        return self.material.density_kg_m3 * self.section.area_m2 * self.length_m
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Motion limits set by obstacles (paper Sec. III-B).
+
+    Attributes:
+        max_deflection_m: Y, the largest allowed deflection of the grasp station (m).
+        max_twist_rad: Theta, the largest allowed twist of the grasp station (rad).
+    """
+
+    max_deflection_m: float
+    max_twist_rad: float
+
+
+@dataclass(frozen=True)
+class FailureRequest:
+    """What "failing the beam" means.
+
+    Attributes:
+        criterion: ``tresca`` (the paper's maximum-shear-stress theory, eq. 7) or ``von_mises``.
+        safety_factor: n >= 1; failure is demanded with ``sigma_eq >= n * S_y``.
+        axial_force_n: Axial force P along the beam axis (N), eq. (7); not optimized (paper Sec. III-B).
+        characteristic_length_m: L_c in the wrench norm ``sqrt(|f|^2 + |m|^2 / L_c^2)``; None means the
+            section's outer radius, the lever arm with which surface contact forces make torque.
+        wrench: An explicit task wrench w_d (6 values, object frame) to use instead of the optimal one.
+    """
+
+    criterion: Criterion = "tresca"
+    safety_factor: float = 1.0
+    axial_force_n: float = 0.0
+    characteristic_length_m: float | None = None
+    wrench: tuple[float, ...] | None = None
+
+
+def bending_stress_pa(moment_n_m: float, section: Section) -> float:
+    """Largest bending stress sigma_max = M c / I for a moment about x (N*m -> Pa), eq. (3)."""
+    return abs(moment_n_m) * section.outer_fibre_y_m / section.second_moment_x_m4
+
+
+def max_bending_stress_pa(moment_x_n_m: float, moment_y_n_m: float, section: Section) -> float:
+    """Largest normal stress from bending moments about x and y (Pa).
+
+    Round sections bend about the resultant axis; a rectangle's largest stress sits at a corner, where the
+    two bending stresses add.
+    """
+    if section.shape == "rectangle":
+        return (
+            abs(moment_x_n_m) * section.outer_fibre_y_m / section.second_moment_x_m4
+            + abs(moment_y_n_m) * section.outer_fibre_x_m / section.second_moment_y_m4
+        )
+    return math.hypot(moment_x_n_m, moment_y_n_m) * section.radius_m / section.second_moment_x_m4
+
+
+def torsional_shear_stress_pa(torque_n_m: float, section: Section) -> float:
+    """Largest torsional shear stress tau_max = T c / J (round) or T / Z_t (rectangle) (Pa), eq. (4), (6)."""
+    return abs(torque_n_m) / section.torsion_modulus_m3
+
+
+def axial_stress_pa(axial_force_n: float, section: Section) -> float:
+    """Axial normal stress P / A (Pa), eq. (7)."""
+    return abs(axial_force_n) / section.area_m2
+
+
+def tip_force_deflection_m(force_n: float, length_m: float, bending_stiffness_n_m2: float) -> float:
+    """Deflection of a cantilever under a transverse end force, F l^3 / (3 E I) (m).
+
+    The paper's eq. (2), ``M l^2 / (2 E I)``, is the deflection under an end *moment*; its example loads the
+    beam with an end *force*, for which this is the linear-theory deflection (see docs/paper-errata.md).
+    """
+    return force_n * length_m**3 / (3.0 * bending_stiffness_n_m2)
+
+
+def end_moment_deflection_m(moment_n_m: float, length_m: float, bending_stiffness_n_m2: float) -> float:
+    """Deflection of a cantilever under an end moment, M l^2 / (2 E I) (m), the paper's eq. (2)."""
+    return moment_n_m * length_m**2 / (2.0 * bending_stiffness_n_m2)
+
+
+def twist_angle_rad(torque_n_m: float, length_m: float, torsional_stiffness_n_m2: float) -> float:
+    """Angle of twist T l / (G J) (rad), eq. (5) (the paper writes R for the shear modulus G)."""
+    return torque_n_m * length_m / torsional_stiffness_n_m2
+
+
+def equivalent_stress_pa(normal_stress_pa: float, shear_stress_pa: float, criterion: Criterion) -> float:
+    """Equivalent stress for one normal and one shear stress at a point (Pa).
+
+    Tresca (maximum shear stress, eq. 7): ``sqrt(sigma^2 + 4 tau^2) = sigma_1 - sigma_3``, twice the largest
+    shear stress. Von Mises: ``sqrt(sigma^2 + 3 tau^2)``. Yield starts when it reaches S_y.
+    """
+    return math.sqrt(normal_stress_pa**2 + CRITERION_SHEAR_FACTOR[criterion] * shear_stress_pa**2)
+
+
+def wrench_norm(wrench: np.ndarray, characteristic_length_m: float) -> float:
+    """Norm of a wrench that adds newtons to newtons: ``sqrt(|f|^2 + |m / L_c|^2)`` (N)."""
+    w = np.asarray(wrench, dtype=float)
+    return float(np.sqrt(np.sum(w[:3] ** 2) + np.sum((w[3:] / characteristic_length_m) ** 2)))
+
+
+@dataclass(frozen=True)
+class WrenchAssessment:
+    """What a task wrench does to the beam (linear beam theory at the root, the critical section).
+
+    Attributes:
+        wrench: The wrench, object frame at the grasp (N, N*m), shape (6,).
+        root_moment_n_m: Bending moment magnitude at the root (N*m).
+        torque_n_m: Torque about the beam axis (N*m).
+        axial_force_n: Axial force, the wrench's f_z plus the request's P (N).
+        bending_stress_pa: Largest bending stress at the root (Pa).
+        axial_stress_pa: P / A (Pa).
+        shear_stress_pa: Largest torsional shear stress (Pa).
+        equivalent_stress_pa: Equivalent stress of the criterion (Pa).
+        safety_ratio: S_y / sigma_eq, the paper's convention (below 1: the beam yields).
+        required_ratio: 1 / safety_factor: the safety ratio must be at most this to count as failing.
+        fails: The beam yields with the requested safety factor.
+        deflection_m: Linear-theory deflection of the grasp station (m).
+        twist_rad: Twist of the grasp station (rad).
+        deflection_margin_m: Y - deflection (m); negative violates the limit.
+        twist_margin_rad: Theta - twist (rad); negative violates the limit.
+        within_limits: Both margins are non-negative.
+        norm: Wrench norm with the characteristic length (N).
+        criterion: The yield criterion used.
+    """
+
+    wrench: np.ndarray
+    root_moment_n_m: float
+    torque_n_m: float
+    axial_force_n: float
+    bending_stress_pa: float
+    axial_stress_pa: float
+    shear_stress_pa: float
+    equivalent_stress_pa: float
+    safety_ratio: float
+    required_ratio: float
+    fails: bool
+    deflection_m: float
+    twist_rad: float
+    deflection_margin_m: float
+    twist_margin_rad: float
+    within_limits: bool
+    norm: float
+    criterion: str
+
+    @property
+    def valid_failure(self) -> bool:
+        """The wrench yields the beam and respects both limits."""
+        return self.fails and self.within_limits
+
+
+def characteristic_length(beam: Beam, request: FailureRequest) -> float:
+    """The request's L_c, defaulting to the section's outer radius (m)."""
+    if request.characteristic_length_m is not None:
+        return request.characteristic_length_m
+    return beam.section.characteristic_radius_m
+
+
+def assess_wrench(beam: Beam, limits: Limits, request: FailureRequest, wrench: np.ndarray) -> WrenchAssessment:
+    """Stress, safety ratio, deflection and twist caused by a task wrench at the grasp station.
+
+    The root carries the largest bending moment ``m_xy + l e_z x f_xy``; torque and axial force are the same
+    along the beam. Stresses combine at the outer fibre as in eq. (7).
+
+    Args:
+        beam: The beam.
+        limits: Deflection and twist limits.
+        request: Criterion, safety factor and extra axial force.
+        wrench: Shape (6,), object frame at the grasp (N, N*m).
+
+    Returns:
+        The assessment.
+    """
+    w = np.asarray(wrench, dtype=float).reshape(6)
+    lever = beam.grasp_station_m
+    moment_x = w[3] - lever * w[1]
+    moment_y = w[4] + lever * w[0]
+    axial = w[2] + request.axial_force_n
+    sec = beam.section
+    sigma_b = max_bending_stress_pa(moment_x, moment_y, sec)
+    sigma_a = axial_stress_pa(axial, sec)
+    tau = torsional_shear_stress_pa(w[5], sec)
+    sigma_eq = equivalent_stress_pa(sigma_b + sigma_a, tau, request.criterion)
+    sy = beam.material.yield_strength_pa
+    ratio = sy / sigma_eq if sigma_eq > 0 else math.inf
+    ei_x = beam.material.youngs_modulus_pa * sec.second_moment_x_m4
+    ei_y = beam.material.youngs_modulus_pa * sec.second_moment_y_m4
+    # Linear superposition of end force and end moment (a +m_x rotates the tip towards -y).
+    dy = w[1] * lever**3 / (3 * ei_x) - w[3] * lever**2 / (2 * ei_x)
+    dx = w[0] * lever**3 / (3 * ei_y) + w[4] * lever**2 / (2 * ei_y)
+    deflection = math.hypot(dx, dy)
+    twist = abs(twist_angle_rad(w[5], lever, beam.torsional_stiffness_n_m2))
+    required = 1.0 / request.safety_factor
+    return WrenchAssessment(
+        wrench=w,
+        root_moment_n_m=math.hypot(moment_x, moment_y),
+        torque_n_m=abs(w[5]),
+        axial_force_n=axial,
+        bending_stress_pa=sigma_b,
+        axial_stress_pa=sigma_a,
+        shear_stress_pa=tau,
+        equivalent_stress_pa=sigma_eq,
+        safety_ratio=ratio,
+        required_ratio=required,
+        fails=bool(ratio <= required * (1 + 1e-9)),
+        deflection_m=deflection,
+        twist_rad=twist,
+        deflection_margin_m=limits.max_deflection_m - deflection,
+        twist_margin_rad=limits.max_twist_rad - twist,
+        within_limits=bool(deflection <= limits.max_deflection_m * (1 + 1e-9) and twist <= limits.max_twist_rad * (1 + 1e-9)),
+        norm=wrench_norm(w, characteristic_length(beam, request)),
+        criterion=request.criterion,
+    )
+
+
+@dataclass(frozen=True)
+class FailureWrench:
+    """The smallest wrench that yields the beam within the limits (Sec. III-B, corrected).
+
+    Attributes:
+        wrench: w_d = [0, F, P, 0, 0, T], object frame (N, N*m), shape (6,).
+        force_n: Transverse force F along +y at the grasp (N).
+        torque_n_m: Torque T about the beam axis (N*m).
+        norm: ``sqrt(F^2 + P^2 + (T / L_c)^2)`` (N).
+        characteristic_length_m: L_c (m).
+        force_limit_n: Largest F the deflection limit allows (N).
+        torque_limit_n_m: Largest T the twist limit allows (N*m).
+        active: Names of the constraints active at the optimum (``yield``, ``deflection``, ``twist``).
+        candidates: Every candidate the exact solution compared, as (force_n, torque_n_m, norm).
+        assessment: The optimum checked by :func:`assess_wrench`.
+    """
+
+    wrench: np.ndarray
+    force_n: float
+    torque_n_m: float
+    norm: float
+    characteristic_length_m: float
+    force_limit_n: float
+    torque_limit_n_m: float
+    active: tuple[str, ...]
+    candidates: tuple[tuple[float, float, float], ...]
+    assessment: WrenchAssessment
+
+
+def failure_wrench(beam: Beam, limits: Limits, request: FailureRequest) -> FailureWrench:
+    """Solve the corrected failure-wrench problem of Sec. III-B exactly.
+
+    The paper prints ``min ||w|| s.t. theta <= Theta, y <= Y, sigma_eq - S_y <= 0``, whose answer is w = 0: the
+    stress constraint keeps the beam *below* yield. The problem solved here is
+
+        minimize    F^2 + (T / L_c)^2
+        subject to  sigma_eq(F, T, P) >= n S_y,   F l^3 / (3 E I) <= Y,   T l / (G J) <= Theta,   F, T >= 0
+
+    with ``sigma = F l c / I + |P| / A`` and ``tau = T / Z_t``. The yield constraint is non-convex, but the optimum
+    lies on its boundary ``sigma^2 + beta tau^2 = (n S_y)^2`` (beta = 4 Tresca, 3 von Mises): shrinking any
+    feasible point off that boundary lowers the cost. Parametrize it by ``sigma = s cos(phi)``,
+    ``sqrt(beta) tau = s sin(phi)``; the cost's stationary points are ``sin(phi) = 0`` and
+    ``cos(phi) = (|P|/A) / (s (1 - k_b^2 / (k_t L_c)^2))``, and the limits cut the arc to ``[phi_lo, phi_hi]``.
+    The minimum over that closed interval is at one of these few candidates, compared exactly.
+
+    Args:
+        beam: The beam.
+        limits: Deflection and twist limits.
+        request: Criterion, safety factor, axial force P, characteristic length.
+
+    Returns:
+        The optimal failure wrench.
+
+    Raises:
+        FailureUnreachableError: When no wrench within the limits yields the beam; the message names the
+            limits and the largest equivalent stress they allow.
+    """
+    sec = beam.section
+    lever = beam.grasp_station_m
+    lc = characteristic_length(beam, request)
+    beta = CRITERION_SHEAR_FACTOR[request.criterion]
+    s = request.safety_factor * beam.material.yield_strength_pa
+    a = axial_stress_pa(request.axial_force_n, sec)
+    k_b = lever * sec.outer_fibre_y_m / sec.second_moment_x_m4
+    k_t = math.sqrt(beta) / sec.torsion_modulus_m3
+    f_max = 3.0 * beam.bending_stiffness_n_m2 * limits.max_deflection_m / lever**3
+    t_max = beam.torsional_stiffness_n_m2 * limits.max_twist_rad / lever
+
+    def point(phi: float) -> tuple[float, float]:
+        force = max((s * math.cos(phi) - a) / k_b, 0.0)
+        torque = max(s * math.sin(phi) / k_t, 0.0)
+        return min(force, f_max), min(torque, t_max)
+
+    def cost(force: float, torque: float) -> float:
+        return force**2 + (torque / lc) ** 2
+
+    if a >= s:
+        phis = [0.0]
+        candidates = [(0.0, 0.0)]
+    else:
+        phi_lo = math.acos(min(1.0, (a + k_b * f_max) / s))
+        phi_hi = min(math.acos(a / s), math.asin(min(1.0, k_t * t_max / s)))
+        if phi_lo > phi_hi * (1 + 1e-12) + 1e-15:
+            sigma_corner = equivalent_stress_pa(k_b * f_max + a, t_max / sec.torsion_modulus_m3, request.criterion)
+            raise FailureUnreachableError(
+                f"the limits forbid failure: with the deflection limit Y = {limits.max_deflection_m:g} m "
+                f"(F <= {f_max:.4g} N) and the twist limit Theta = {limits.max_twist_rad:g} rad "
+                f"(T <= {t_max:.4g} N*m) the largest {request.criterion} stress is {sigma_corner:.4g} Pa, "
+                f"below n*S_y = {s:.4g} Pa; allow a larger deflection or twist, or lower failure.safety_factor"
+            )
+        phis = [phi_lo, phi_hi]
+        denom = s * (1.0 - k_b**2 / (k_t * lc) ** 2)
+        if denom != 0.0 and abs(a / denom) <= 1.0:
+            phi_star = math.acos(a / denom)
+            if phi_lo <= phi_star <= phi_hi:
+                phis.append(phi_star)
+        if phi_lo <= 0.0 <= phi_hi:
+            phis.append(0.0)
+        candidates = [point(p) for p in phis]
+    scored = [(fc, tc, math.sqrt(cost(fc, tc) + request.axial_force_n**2)) for fc, tc in candidates]
+    force, torque, norm = min(scored, key=lambda c: c[2])
+    wrench = np.array([0.0, force, request.axial_force_n, 0.0, 0.0, torque])
+    assessment = assess_wrench(beam, limits, request, wrench)
+    active = ["yield"] if a < s else []
+    if force >= f_max * (1 - 1e-9):
+        active.append("deflection")
+    if torque >= t_max * (1 - 1e-9):
+        active.append("twist")
+    return FailureWrench(
+        wrench=wrench,
+        force_n=force,
+        torque_n_m=torque,
+        norm=norm,
+        characteristic_length_m=lc,
+        force_limit_n=f_max,
+        torque_limit_n_m=t_max,
+        active=tuple(active),
+        candidates=tuple(scored),
+        assessment=assessment,
+    )
+
+
+@dataclass(frozen=True)
+class Elastica:
+    """Large-deflection (Euler elastica) solution of a cantilever with an end force.
+
+    Attributes:
+        load: ``dead`` (fixed direction, normal to the undeformed axis) or ``follower`` (normal to the tip).
+        force_n: End force magnitude (N).
+        axial_tip_m: Tip coordinate along the undeformed axis (m).
+        transverse_tip_m: Tip deflection normal to the undeformed axis (m).
+        tip_angle_rad: Tip slope (rad).
+        root_moment_n_m: Bending moment at the root (N*m).
+        arc_m: Arc-length samples, shape (k,).
+        shape_m: Centre-line points (axial, transverse), shape (k, 2).
+        residual: Largest boundary-value residual of the solver.
+    """
+
+    load: str
+    force_n: float
+    axial_tip_m: float
+    transverse_tip_m: float
+    tip_angle_rad: float
+    root_moment_n_m: float
+    arc_m: np.ndarray = field(repr=False)
+    shape_m: np.ndarray = field(repr=False)
+    residual: float
+
+
+def cantilever_elastica(
+    length_m: float, bending_stiffness_n_m2: float, force_n: float, load: str = "dead"
+) -> Elastica:
+    """Exact large-deflection shape of a clamped-free beam with an end force (inextensible, unshearable).
+
+    Solves ``x' = cos(theta)``, ``y' = sin(theta)``, ``EI theta' = m``, ``m' = -(t x P)_z`` on [0, l] with
+    ``x = y = theta = 0`` at the root and ``m = 0`` at the tip; the end force P is ``F e_y`` (dead) or
+    ``F (-sin(theta_l), cos(theta_l))`` (follower, the tip angle a free parameter) (scipy ``solve_bvp``).
+
+    Args:
+        length_m: Beam length l (m).
+        bending_stiffness_n_m2: EI (N*m^2).
+        force_n: End force F (N).
+        load: ``dead`` or ``follower``.
+
+    Returns:
+        The elastica.
+    """
+    if load not in ("dead", "follower"):
+        raise ScenarioError(f"load mode {load!r} is not allowed: use 'dead' or 'follower'")
+    ei = bending_stiffness_n_m2
+    s = np.linspace(0.0, length_m, 401)
+    lin_angle = force_n * length_m**2 / (2 * ei)
+    theta_guess = lin_angle * (2 * s / length_m - (s / length_m) ** 2)
+    y0 = np.vstack(
+        [s, lin_angle * s**2 / length_m, theta_guess, force_n * (length_m - s)]
+    )
+
+    def rhs(_s, y, p):
+        th = y[2]
+        phi = p[0] if load == "follower" else 0.0
+        return np.vstack([np.cos(th), np.sin(th), y[3] / ei, -force_n * np.cos(th - phi)])
+
+    def bc(ya, yb, p):
+        res = [ya[0], ya[1], ya[2], yb[3]]
+        if load == "follower":
+            res.append(yb[2] - p[0])
+        return np.array(res)
+
+    p0 = [min(lin_angle, 1.5)] if load == "follower" else []
+    if load == "dead":
+        sol = solve_bvp(lambda t, y: rhs(t, y, [0.0]), lambda a, b: bc(a, b, [0.0]), s, y0, tol=1e-10, max_nodes=100000)
+    else:
+        sol = solve_bvp(rhs, bc, s, y0, p=p0, tol=1e-10, max_nodes=100000)
+    if not sol.success:
+        raise ScenarioError(f"the elastica solver did not converge for F = {force_n} N ({sol.message})")
+    ys = sol.sol(s)
+    return Elastica(
+        load=load,
+        force_n=force_n,
+        axial_tip_m=float(ys[0, -1]),
+        transverse_tip_m=float(ys[1, -1]),
+        tip_angle_rad=float(ys[2, -1]),
+        root_moment_n_m=float(ys[3, 0]),
+        arc_m=s,
+        shape_m=ys[:2].T.copy(),
+        residual=float(np.max(np.abs(sol.rms_residuals))),
+    )

@@ -1,0 +1,553 @@
+"""Grasp force optimization (paper eq. 15-19) and joint torques.
+
+Stage 3 of the pipeline. The paper's problem
+
+    minimize_v  ||f(v)||,  f(v) = -G^+ w_d + B v
+    subject to  ||f_i|| <= f_max                        (16)
+                f_i . n_i >= f_min                      (17)
+                ||f_i|| / sqrt(1 + mu^2) <= f_i . n_i   (19), which is exactly the Coulomb cone |f_t| <= mu f_n
+
+is a second-order cone program: convex, so a conic interior-point solver (Clarabel) returns the global optimum
+with a primal-dual certificate. :func:`build_force_problem` builds it (inspectable, solver-independent data) and
+:func:`solve_force_problem` solves it, either exactly (``clarabel``) or as a QP (``osqp`` through qpsolvers) with
+a polyhedral friction cone *inscribed* in the true cone, so a QP answer never leaves the true cone.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field, replace
+
+import clarabel
+import numpy as np
+import scipy.sparse as sp
+
+from yieldgrasp.exceptions import InfeasibleError, SolverError
+from yieldgrasp.grasp import GraspAnalysis
+
+#: Constraint kinds in the order they are reported.
+CONSTRAINTS = ("max_force", "min_normal", "friction")
+
+
+@dataclass(frozen=True)
+class ContactLimits:
+    """Per-contact force constraints.
+
+    Attributes:
+        max_force_n: f_max of eq. (16) (N), shape (n,).
+        min_normal_force_n: f_min of eq. (17) (N), shape (n,).
+        friction_coefficient: mu of eq. (18) (true coefficient), shape (n,).
+        friction_margin: Fraction of mu held back: the plan uses ``(1 - margin) mu`` (0 = the paper's problem).
+    """
+
+    max_force_n: np.ndarray
+    min_normal_force_n: np.ndarray
+    friction_coefficient: np.ndarray
+    friction_margin: float = 0.0
+
+    @staticmethod
+    def uniform(n: int, max_force_n: float, min_normal_force_n: float, friction_coefficient: float, friction_margin: float = 0.0) -> ContactLimits:
+        """The same limits at every one of n contacts."""
+        return ContactLimits(
+            max_force_n=np.full(n, float(max_force_n)),
+            min_normal_force_n=np.full(n, float(min_normal_force_n)),
+            friction_coefficient=np.full(n, float(friction_coefficient)),
+            friction_margin=float(friction_margin),
+        )
+
+    @property
+    def planning_friction(self) -> np.ndarray:
+        """The coefficient the plan uses, ``(1 - margin) mu``, shape (n,)."""
+        return self.friction_coefficient * (1.0 - self.friction_margin)
+
+
+@dataclass(frozen=True)
+class ForceProblem:
+    """A grasp force optimization problem: ``f(v) = particular + basis v`` under per-contact constraints.
+
+    Attributes:
+        basis: Columns spanning the free forces, B (active) or A (all internal), shape (3 n, e).
+        particular: ``-G^+ w`` (N), shape (3 n,).
+        wrench: The task wrench w (N, N*m), shape (6,).
+        limits: The constraints.
+        subspace: ``active`` or ``internal``.
+        contact_names: Labels of the contacts.
+    """
+
+    basis: np.ndarray
+    particular: np.ndarray
+    wrench: np.ndarray
+    limits: ContactLimits
+    subspace: str
+    contact_names: tuple[str, ...]
+
+    @property
+    def n_contacts(self) -> int:
+        """n."""
+        return self.particular.size // 3
+
+    @property
+    def n_free(self) -> int:
+        """e, the size of the free vector."""
+        return self.basis.shape[1]
+
+    def forces(self, free_vector: np.ndarray) -> np.ndarray:
+        """Stacked contact forces f(v) (N), shape (3 n,)."""
+        return self.particular + self.basis @ np.asarray(free_vector, dtype=float)
+
+
+def build_force_problem(grasp: GraspAnalysis, wrench: np.ndarray, limits: ContactLimits, subspace: str = "active") -> ForceProblem:
+    """Build the optimization of eq. (15)-(19) for a task wrench.
+
+    Args:
+        grasp: Stage-2 analysis.
+        wrench: w_d, object frame (N, N*m), shape (6,).
+        limits: Per-contact constraints.
+        subspace: ``active`` optimizes over B (the paper), ``internal`` over all of null(G) = A.
+
+    Returns:
+        The problem.
+    """
+    if subspace not in ("active", "internal"):
+        raise ValueError(f"subspace must be 'active' or 'internal', got {subspace!r}")
+    w = np.asarray(wrench, dtype=float).reshape(6)
+    basis = grasp.B if subspace == "active" else grasp.A
+    return ForceProblem(
+        basis=basis,
+        particular=grasp.particular_force(w),
+        wrench=w,
+        limits=limits,
+        subspace=subspace,
+        contact_names=tuple(c.name for c in grasp.contacts),
+    )
+
+
+@dataclass(frozen=True)
+class ConicForm:
+    """``minimize 1/2 x'Px + q'x  s.t.  A x + s = b, s in cones`` (Clarabel's standard form).
+
+    Attributes:
+        P, q, A, b: Problem data (dense), shapes (k, k), (k,), (m, k), (m,).
+        cones: Clarabel cones in row order.
+        blocks: For each cone, (constraint kind, contact index, first row, row count).
+    """
+
+    P: np.ndarray
+    q: np.ndarray
+    A: np.ndarray
+    b: np.ndarray
+    cones: list = field(repr=False)
+    blocks: tuple[tuple[str, int, int, int], ...]
+
+
+def conic_form(problem: ForceProblem, particular: np.ndarray | None = None, extra_columns: np.ndarray | None = None) -> ConicForm:
+    """Clarabel data for the problem: the objective ``1/2 ||f||^2`` and the three cones of each contact.
+
+    Args:
+        problem: The problem.
+        particular: Replace the particular force (used by the diagnostics).
+        extra_columns: Extra variable columns multiplying into f (3 n, k'), used by the diagnostics.
+    """
+    f0 = problem.particular if particular is None else particular
+    basis = problem.basis if extra_columns is None else np.hstack([problem.basis, extra_columns])
+    n, k = problem.n_contacts, basis.shape[1]
+    lim = problem.limits
+    mu = lim.planning_friction
+    rows_a, rows_b, cones, blocks = [], [], [], []
+    row = 0
+    for i in range(n):
+        bi, fi = basis[3 * i : 3 * i + 3], f0[3 * i : 3 * i + 3]
+        rows_a.append(-bi[0:1])
+        rows_b.append([fi[0] - lim.min_normal_force_n[i]])
+        cones.append(clarabel.NonnegativeConeT(1))
+        blocks.append(("min_normal", i, row, 1))
+        row += 1
+    for i in range(n):
+        bi, fi = basis[3 * i : 3 * i + 3], f0[3 * i : 3 * i + 3]
+        m = np.diag([mu[i], 1.0, 1.0])
+        rows_a.append(-m @ bi)
+        rows_b.append(m @ fi)
+        cones.append(clarabel.SecondOrderConeT(3))
+        blocks.append(("friction", i, row, 3))
+        row += 3
+    for i in range(n):
+        bi, fi = basis[3 * i : 3 * i + 3], f0[3 * i : 3 * i + 3]
+        if not math.isfinite(lim.max_force_n[i]):
+            continue
+        rows_a.append(np.vstack([np.zeros((1, k)), -bi]))
+        rows_b.append(np.concatenate([[lim.max_force_n[i]], fi]))
+        cones.append(clarabel.SecondOrderConeT(4))
+        blocks.append(("max_force", i, row, 4))
+        row += 4
+    P = basis.T @ basis
+    q = basis.T @ f0
+    return ConicForm(P=P, q=q, A=np.vstack(rows_a), b=np.concatenate(rows_b), cones=cones, blocks=tuple(blocks))
+
+
+@dataclass(frozen=True)
+class ForceSolution:
+    """The optimal contact forces and their diagnostics.
+
+    Attributes:
+        problem: The problem solved.
+        solver: ``clarabel`` or ``osqp``.
+        status: The solver's status string.
+        free_vector: v* (N), shape (e,).
+        forces: Stacked contact forces f = -G^+ w + B v* in the contact frames (N), shape (3 n,).
+        norm: ||f|| (N), the paper's objective.
+        margins: For each constraint kind, its margin at each contact in newtons (positive = satisfied),
+            shape (n,): ``f_max - ||f_i||``, ``f_n - f_min`` and ``mu_plan f_n - |f_t|``.
+        friction_ratio: ``|f_t| / (mu f_n)`` per contact with the true mu, shape (n,).
+        active: Names ``kind:contact`` of the constraints within the activity tolerance.
+        max_violation_n: Largest violation of the true constraints (N); <= tolerance means feasible.
+        certificate: Optimality evidence: KKT residuals and duality gap (Clarabel), or constraint check (QP).
+        solve_time_s: Wall time of the solve, Python around the solver included (s).
+        iterations: Solver iterations.
+    """
+
+    problem: ForceProblem
+    solver: str
+    status: str
+    free_vector: np.ndarray
+    forces: np.ndarray
+    norm: float
+    margins: dict[str, np.ndarray]
+    friction_ratio: np.ndarray
+    active: tuple[str, ...]
+    max_violation_n: float
+    certificate: dict[str, float]
+    solve_time_s: float
+    iterations: int
+
+    @property
+    def contact_forces(self) -> np.ndarray:
+        """Per-contact [normal, tangent1, tangent2] (N), shape (n, 3)."""
+        return self.forces.reshape(-1, 3)
+
+
+def constraint_margins(forces: np.ndarray, limits: ContactLimits) -> dict[str, np.ndarray]:
+    """Margins of each constraint at each contact (N), positive when satisfied (see :class:`ForceSolution`)."""
+    fc = np.asarray(forces, dtype=float).reshape(-1, 3)
+    tang = np.hypot(fc[:, 1], fc[:, 2])
+    return {
+        "max_force": limits.max_force_n - np.linalg.norm(fc, axis=1),
+        "min_normal": fc[:, 0] - limits.min_normal_force_n,
+        "friction": limits.planning_friction * fc[:, 0] - tang,
+    }
+
+
+def friction_ratio(forces: np.ndarray, friction_coefficient: np.ndarray) -> np.ndarray:
+    """``|f_t| / (mu f_n)`` per contact; inf where f_n <= 0 and f_t != 0."""
+    fc = np.asarray(forces, dtype=float).reshape(-1, 3)
+    tang = np.hypot(fc[:, 1], fc[:, 2])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = np.where(fc[:, 0] > 0, tang / (friction_coefficient * fc[:, 0]), np.where(tang > 0, np.inf, 0.0))
+    return r
+
+
+def _activity_tolerance(limits: ContactLimits) -> float:
+    scale = max(1.0, float(np.max(np.where(np.isfinite(limits.max_force_n), limits.max_force_n, 1.0))))
+    return 1e-6 * scale
+
+
+def _finish(problem: ForceProblem, solver: str, status: str, v: np.ndarray, cert: dict, t: float, iters: int) -> ForceSolution:
+    f = problem.forces(v)
+    margins = constraint_margins(f, problem.limits)
+    tol = _activity_tolerance(problem.limits)
+    active = tuple(
+        f"{kind}:{problem.contact_names[i]}"
+        for kind in CONSTRAINTS
+        for i in range(problem.n_contacts)
+        if margins[kind][i] <= tol
+    )
+    violation = max(0.0, -min(float(np.min(m)) for m in margins.values()))
+    return ForceSolution(
+        problem=problem,
+        solver=solver,
+        status=status,
+        free_vector=np.asarray(v, dtype=float),
+        forces=f,
+        norm=float(np.linalg.norm(f)),
+        margins=margins,
+        friction_ratio=friction_ratio(f, problem.limits.friction_coefficient),
+        active=active,
+        max_violation_n=violation,
+        certificate=cert,
+        solve_time_s=t,
+        iterations=iters,
+    )
+
+
+def _clarabel_settings(tol: float = 1e-10) -> clarabel.DefaultSettings:
+    s = clarabel.DefaultSettings()
+    s.verbose = False
+    s.tol_gap_abs = tol
+    s.tol_gap_rel = tol
+    s.tol_feas = tol
+    s.tol_ktratio = 1e-8
+    s.presolve_enable = False
+    return s
+
+
+def _run_clarabel(form: ConicForm, tol: float = 1e-10):
+    P = sp.triu(sp.csc_matrix(form.P)).tocsc()
+    A = sp.csc_matrix(form.A)
+    solver = clarabel.DefaultSolver(P, form.q, A, form.b, form.cones, _clarabel_settings(tol))
+    return solver.solve()
+
+
+def _kkt_certificate(form: ConicForm, x: np.ndarray, z: np.ndarray, s: np.ndarray) -> dict[str, float]:
+    primal_obj = 0.5 * x @ form.P @ x + form.q @ x
+    dual_obj = -0.5 * x @ form.P @ x - form.b @ z
+    return {
+        "primal_residual": float(np.linalg.norm(form.A @ x + s - form.b)),
+        "dual_residual": float(np.linalg.norm(form.P @ x + form.q + form.A.T @ z)),
+        "complementarity": float(abs(s @ z)),
+        "duality_gap": float(primal_obj - dual_obj),
+        "primal_objective": float(primal_obj),
+        "dual_objective": float(dual_obj),
+    }
+
+
+def _conflicting_constraints(form: ConicForm, z: np.ndarray, names: tuple[str, ...]) -> list[str]:
+    """Constraint blocks that carry weight in a Farkas certificate of infeasibility."""
+    zmax = float(np.max(np.abs(z))) if z.size else 0.0
+    out = []
+    for kind, i, r0, nr in form.blocks:
+        if zmax > 0 and np.linalg.norm(z[r0 : r0 + nr]) > 1e-6 * zmax:
+            out.append(f"{kind}:{names[i]}")
+    return out
+
+
+def solve_force_problem(problem: ForceProblem, solver: str = "clarabel", diagnose: bool = True, **options) -> ForceSolution:
+    """Solve a grasp force problem.
+
+    Args:
+        problem: From :func:`build_force_problem`.
+        solver: ``clarabel`` (exact cones, certified) or ``osqp`` (QP with an inscribed friction polygon).
+        diagnose: On infeasibility, compute the smallest feasible friction coefficient, the largest feasible
+            smallest-normal-force and the largest feasible multiple of the wrench (a few extra solves).
+        **options: ``facets`` (polygon sides, default 8) and ``refinements`` (default 3) for ``osqp``.
+
+    Returns:
+        The solution.
+
+    Raises:
+        InfeasibleError: No force satisfies the constraints; names the conflicting constraints and the fixes.
+        SolverError: The solver stopped for another reason.
+    """
+    if solver == "clarabel":
+        return _solve_clarabel(problem, diagnose)
+    if solver == "osqp":
+        return _solve_osqp(problem, diagnose, **options)
+    raise SolverError(f"unknown solver {solver!r}: use 'clarabel' or 'osqp'")
+
+
+def _solve_clarabel(problem: ForceProblem, diagnose: bool) -> ForceSolution:
+    t0 = time.perf_counter()
+    form = conic_form(problem)
+    res = _run_clarabel(form)
+    elapsed = time.perf_counter() - t0
+    status = str(res.status)
+    x, z, s = np.array(res.x), np.array(res.z), np.array(res.s)
+    if "Infeasible" in status and "Dual" not in status:
+        raise _infeasible(problem, form, z, diagnose)
+    if status not in ("Solved", "AlmostSolved"):
+        raise SolverError(f"Clarabel stopped with status {status} on the grasp force problem")
+    cert = _kkt_certificate(form, x, z, s)
+    return _finish(problem, "clarabel", status, x, cert, elapsed, int(res.iterations))
+
+
+def _polygon(facets: int, mu: float, offset: float) -> tuple[np.ndarray, float]:
+    """Facet normals (facets, 2) of a regular polygon inscribed in the friction circle, and mu cos(pi/N)."""
+    angles = offset + (2 * np.arange(facets) + 1) * math.pi / facets
+    return np.column_stack([np.cos(angles), np.sin(angles)]), mu * math.cos(math.pi / facets)
+
+
+def qp_form(problem: ForceProblem, facets: int = 8, offsets: np.ndarray | None = None):
+    """QP data ``minimize 1/2 v'Pv + q'v s.t. G_in v <= h`` with inscribed polyhedral constraints.
+
+    The polygon's vertices lie on the friction circle (one at ``offsets[i]`` from t1), so its facets sit at
+    ``mu cos(pi / N)``: every force it admits is inside the true cone. The ball ``||f_i|| <= f_max`` becomes
+    ``f_n <= f_max / sqrt(1 + mu^2)``, which inside the cone implies it.
+
+    Returns:
+        (P, q, G_in, h).
+    """
+    n, e = problem.n_contacts, problem.n_free
+    B, f0, lim = problem.basis, problem.particular, problem.limits
+    mu = lim.planning_friction
+    offsets = np.zeros(n) if offsets is None else offsets
+    rows, rhs = [], []
+    for i in range(n):
+        bi, fi = B[3 * i : 3 * i + 3], f0[3 * i : 3 * i + 3]
+        rows.append(-bi[0])
+        rhs.append(fi[0] - lim.min_normal_force_n[i])
+        normals, mu_in = _polygon(facets, mu[i], offsets[i])
+        for d in normals:
+            a = d[0] * bi[1] + d[1] * bi[2] - mu_in * bi[0]
+            rows.append(a)
+            rhs.append(-(d[0] * fi[1] + d[1] * fi[2] - mu_in * fi[0]))
+        if math.isfinite(lim.max_force_n[i]):
+            rows.append(bi[0])
+            rhs.append(lim.max_force_n[i] / math.sqrt(1 + mu[i] ** 2) - fi[0])
+    G_in = np.array(rows).reshape(-1, e)
+    return B.T @ B, B.T @ f0, G_in, np.array(rhs)
+
+
+def _solve_osqp(problem: ForceProblem, diagnose: bool, facets: int = 8, refinements: int = 3) -> ForceSolution:
+    from qpsolvers import Problem, solve_problem
+
+    if facets < 3:
+        raise SolverError(f"the friction polygon needs at least 3 facets, got {facets}")
+    t0 = time.perf_counter()
+    offsets = np.zeros(problem.n_contacts)
+    best, iters, status = None, 0, "unsolved"
+    for _ in range(refinements + 1):
+        P, q, G_in, h = qp_form(problem, facets, offsets)
+        qp = Problem(sp.csc_matrix(P), q, sp.csc_matrix(G_in), h)
+        sol = solve_problem(qp, solver="osqp", eps_abs=1e-10, eps_rel=1e-10, max_iter=200000, polish=True, verbose=False)
+        info = sol.extras.get("info") if sol.extras else None
+        status = str(getattr(info, "status", "solved" if sol.found else "failed"))
+        iters += int(getattr(info, "iter", 0) or 0)
+        if not sol.found or sol.x is None:
+            break
+        v = np.asarray(sol.x)
+        if best is not None and np.linalg.norm(problem.forces(v)) >= np.linalg.norm(problem.forces(best)) - 1e-12:
+            best = v if np.linalg.norm(problem.forces(v)) < np.linalg.norm(problem.forces(best)) else best
+            break
+        best = v
+        # Turn each polygon so that a vertex (exact on the true cone) points along the current tangential force.
+        fc = problem.forces(v).reshape(-1, 3)
+        offsets = np.arctan2(fc[:, 2], fc[:, 1])
+    elapsed = time.perf_counter() - t0
+    if best is None:
+        form = conic_form(problem)
+        res = _run_clarabel(form)
+        if "Infeasible" in str(res.status):
+            raise _infeasible(problem, form, np.array(res.z), diagnose)
+        raise SolverError(f"OSQP stopped with status {status} on the grasp force problem")
+    f = problem.forces(best)
+    margins = constraint_margins(f, problem.limits)
+    cert = {"min_margin_n": float(min(np.min(m) for m in margins.values())), "facets": float(facets)}
+    return _finish(problem, "osqp", status, best, cert, elapsed, iters)
+
+
+def joint_torques(J: np.ndarray, forces: np.ndarray) -> np.ndarray:
+    """tau = J^T f (N*m), shape (n_q,).
+
+    f is the force the hand applies to the object in the contact frames and J maps joint rates to the
+    velocity of the hand's contact points, so positive torque closes the finger (paper Sec. III-B: tau_hand).
+    """
+    return np.asarray(J, dtype=float).T @ np.asarray(forces, dtype=float)
+
+
+def _feasible(problem: ForceProblem) -> bool:
+    form = conic_form(problem)
+    form = replace(form, P=np.zeros_like(form.P), q=np.zeros_like(form.q))
+    res = _run_clarabel(form, tol=1e-8)
+    return str(res.status) in ("Solved", "AlmostSolved")
+
+
+def min_friction_coefficient(problem: ForceProblem, upper: float = 100.0, rel_tol: float = 1e-6) -> float | None:
+    """Smallest uniform friction coefficient for which the problem is feasible (bisection), or None.
+
+    Friction enters as ``|f_t| <= mu f_n``, bilinear in (mu, f): the feasible set grows with mu, so bisection on
+    a sequence of convex feasibility problems finds the threshold.
+    """
+    def with_mu(mu: float) -> ForceProblem:
+        lim = replace(problem.limits, friction_coefficient=np.full(problem.n_contacts, mu), friction_margin=0.0)
+        return replace(problem, limits=lim)
+
+    if not _feasible(with_mu(upper)):
+        return None
+    lo, hi = 0.0, upper
+    if _feasible(with_mu(0.0)):
+        return 0.0
+    while hi - lo > rel_tol * max(hi, 1e-12):
+        mid = 0.5 * (lo + hi)
+        if _feasible(with_mu(mid)):
+            hi = mid
+        else:
+            lo = mid
+    return hi
+
+
+def max_min_normal_force(problem: ForceProblem) -> float | None:
+    """Largest smallest-normal-force t such that ``f_n,i >= t`` for all i is feasible (one SOCP), or None."""
+    lim = replace(problem.limits, min_normal_force_n=np.zeros(problem.n_contacts))
+    p0 = replace(problem, limits=lim)
+    n, e = problem.n_contacts, problem.n_free
+    form = conic_form(p0)
+    A = np.hstack([form.A, np.zeros((form.A.shape[0], 1))])
+    for i in range(n):
+        A[i, e] = 1.0  # -B_n v + t <= f0_n
+    q = np.zeros(e + 1)
+    q[-1] = -1.0
+    res = clarabel.DefaultSolver(
+        sp.csc_matrix((e + 1, e + 1)), q, sp.csc_matrix(A), form.b, form.cones, _clarabel_settings(1e-8)
+    ).solve()
+    if str(res.status) not in ("Solved", "AlmostSolved"):
+        return None
+    return float(res.x[-1])
+
+
+def max_wrench_scale(problem: ForceProblem) -> float | None:
+    """Largest s >= 0 such that the wrench s w is feasible (one SOCP), or None if even s = 0 is not."""
+    e = problem.n_free
+    form = conic_form(problem, particular=np.zeros_like(problem.particular), extra_columns=problem.particular[:, None])
+    A = np.vstack([form.A, np.eye(1, e + 1, e) * -1.0])
+    b = np.concatenate([form.b, [0.0]])
+    cones = list(form.cones) + [clarabel.NonnegativeConeT(1)]
+    q = np.zeros(e + 1)
+    q[-1] = -1.0
+    res = clarabel.DefaultSolver(
+        sp.csc_matrix((e + 1, e + 1)), q, sp.csc_matrix(A), b, cones, _clarabel_settings(1e-8)
+    ).solve()
+    status = str(res.status)
+    if "Dual" in status and "Infeasible" in status:
+        return math.inf
+    if status not in ("Solved", "AlmostSolved"):
+        return None
+    return float(res.x[-1])
+
+
+def _infeasible(problem: ForceProblem, form: ConicForm, z: np.ndarray, diagnose: bool) -> InfeasibleError:
+    conflicting = _conflicting_constraints(form, z, problem.contact_names)
+    mu_min = fmin_max = scale = None
+    hints = []
+    if diagnose:
+        mu_min = min_friction_coefficient(problem)
+        fmin_max = max_min_normal_force(problem)
+        scale = max_wrench_scale(problem)
+        if mu_min is not None:
+            hints.append(f"a friction coefficient of at least {mu_min:.4g} (with no margin) makes it feasible")
+        else:
+            hints.append("no friction coefficient up to 100 makes it feasible")
+        if fmin_max is not None:
+            hints.append(f"the smallest normal force can be at most {fmin_max:.4g} N")
+        if scale is not None and math.isfinite(scale):
+            hints.append(f"at most {scale:.4g} times the task wrench is feasible")
+    subspace = "active internal forces B" if problem.subspace == "active" else "internal forces A"
+    msg = (
+        f"no contact forces in the {subspace} satisfy the constraints for wrench {np.round(problem.wrench, 6).tolist()}; "
+        f"conflicting constraints: {', '.join(conflicting) or 'unknown'}"
+    )
+    if hints:
+        msg += "; " + "; ".join(hints)
+    return InfeasibleError(msg, conflicting, mu_min, fmin_max, scale)
+
+
+def closing_force_problem(grasp: GraspAnalysis, limits: ContactLimits) -> ForceProblem:
+    """The grasp with no task wrench, pressing every contact that the active internal forces can press.
+
+    A contact whose normal row in B is zero cannot be loaded by the joints without a task wrench (in the paper's
+    example, the middle contact); its smallest normal force is dropped to 0, so the problem stays feasible.
+    The rollout closes the finger with these forces before ramping the task wrench.
+    """
+    n = grasp.n_contacts
+    normal_rows = np.array([np.linalg.norm(grasp.B[3 * i]) for i in range(n)])
+    pressable = normal_rows > 1e-9 * max(1.0, float(np.max(normal_rows, initial=0.0)))
+    lim = replace(limits, min_normal_force_n=np.where(pressable, limits.min_normal_force_n, 0.0))
+    return build_force_problem(grasp, np.zeros(6), lim)

@@ -1,0 +1,477 @@
+"""Scenarios: a beam, its limits, the failure request, the hand, the contact constraints and the simulation.
+
+A scenario is a TOML file in SI units. Packaged scenarios (``paper``, ``paper-margin``) ship inside the package;
+:func:`load_scenario` takes a packaged name or a file path. Every key is typed and range-checked, and every
+problem in a file is reported at once in one :class:`~yieldgrasp.exceptions.ScenarioError`.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from yieldgrasp.beam import Beam, FailureRequest, Limits, Material, Section
+from yieldgrasp.exceptions import ScenarioError, YieldGraspError
+from yieldgrasp.forces import ContactLimits
+from yieldgrasp.grasp import Contact, PlanarFinger, finger_contacts, hand_jacobian
+
+DEFAULT_SCENARIO = "paper"
+
+
+@dataclass(frozen=True)
+class SimulationSettings:
+    """MuJoCo rollout settings (stage 4-5).
+
+    Attributes:
+        vertices: Rod vertices (the first edge is centred on the clamp, the last on the grasp station).
+        timestep_s: Time step (s).
+        close_s: Closing phase: joint torques ramp to the closing grasp, no task wrench (s).
+        ramp_s: Ramp phase: task wrench and torques ramp to the plan (s).
+        hold_s: Hold phase at the full plan (s); the checks are made here.
+        load_mode: ``follower`` (force stays normal to the beam at the grasp) or ``dead`` (fixed direction).
+        gravity: Gravity on the beam (the hand's weight is carried by the manipulator).
+        finger_width_m: Link size along the beam axis (m).
+        link_thickness_m: Link thickness normal to the contact face (m).
+        palm_mass_kg: Mass of the hand base the manipulator carries (kg).
+    """
+
+    vertices: int = 42
+    timestep_s: float = 0.001
+    close_s: float = 0.3
+    ramp_s: float = 1.2
+    hold_s: float = 0.6
+    load_mode: str = "follower"
+    gravity: bool = False
+    finger_width_m: float = 0.01
+    link_thickness_m: float = 0.004
+    palm_mass_kg: float = 0.2
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A complete, validated scenario.
+
+    Attributes:
+        name: Scenario name.
+        description: One line.
+        source: Where it came from (packaged name or path).
+        beam: The beam.
+        limits: Deflection and twist limits.
+        failure: The failure request.
+        finger: The planar finger.
+        contact_links: Link index of each contact.
+        contact_distances_m: Distance of each contact from its link's joint (m).
+        contact_limits: Per-contact force constraints.
+        stiffness: Contact stiffness for K (scalar, n scalars, or n x 3).
+        simulation: Rollout settings.
+        text: The TOML text it was read from.
+    """
+
+    name: str
+    description: str
+    source: str
+    beam: Beam
+    limits: Limits
+    failure: FailureRequest
+    finger: PlanarFinger
+    contact_links: tuple[int, ...]
+    contact_distances_m: tuple[float, ...]
+    contact_limits: ContactLimits
+    stiffness: Any
+    simulation: SimulationSettings
+    text: str
+
+    def contacts(self) -> list[Contact]:
+        """The contacts of the hand on the beam, object frame."""
+        return finger_contacts(self.finger, list(self.contact_links), list(self.contact_distances_m))
+
+    def hand_jacobian(self) -> np.ndarray:
+        """J in the contact frames (3 n, n_q)."""
+        return hand_jacobian(self.finger, self.contacts())
+
+
+# --- schema -------------------------------------------------------------------------------------------
+
+Check = Callable[[Any], str | None]
+
+
+def _positive(v):
+    return None if v > 0 else "must be > 0"
+
+
+def _nonneg(v):
+    return None if v >= 0 else "must be >= 0"
+
+
+def _fraction(v):
+    return None if 0 <= v < 1 else "must be in [0, 1)"
+
+
+def _at_least_one(v):
+    return None if v >= 1 else "must be >= 1"
+
+
+def _one_of(*options):
+    return lambda v: None if v in options else f"must be one of {', '.join(map(repr, options))}"
+
+
+def _min_int(k):
+    return lambda v: None if v >= k else f"must be >= {k}"
+
+
+def _vec(length, check=None):
+    def f(v):
+        if length is not None and len(v) != length:
+            return f"must have {length} values"
+        if check:
+            for x in v:
+                msg = check(x)
+                if msg:
+                    return "each value " + msg
+        return None
+
+    return f
+
+
+FLOAT, INT, STR, BOOL, FLOATS, INTS = "float", "int", "str", "bool", "floats", "ints"
+
+# section -> key -> (type, check or None, default or REQUIRED)
+REQUIRED = object()
+SCHEMA: dict[str, dict[str, tuple]] = {
+    "": {
+        "name": (STR, None, REQUIRED),
+        "description": (STR, None, ""),
+    },
+    "beam": {
+        "section": (STR, _one_of("circle", "hollow_circle", "rectangle"), "circle"),
+        "radius_m": (FLOAT, _positive, None),
+        "inner_radius_m": (FLOAT, _nonneg, None),
+        "width_m": (FLOAT, _positive, None),
+        "height_m": (FLOAT, _positive, None),
+        "length_m": (FLOAT, _positive, REQUIRED),
+        "grasp_station_m": (FLOAT, _positive, None),
+        "youngs_modulus_pa": (FLOAT, _positive, REQUIRED),
+        "shear_modulus_pa": (FLOAT, _positive, None),
+        "poisson_ratio": (FLOAT, lambda v: None if -1 < v < 0.5 else "must be in (-1, 0.5)", None),
+        "yield_strength_pa": (FLOAT, _positive, REQUIRED),
+        "density_kg_m3": (FLOAT, _positive, 1000.0),
+    },
+    "limits": {
+        "max_deflection_m": (FLOAT, _positive, REQUIRED),
+        "max_twist_rad": (FLOAT, _positive, REQUIRED),
+    },
+    "failure": {
+        "criterion": (STR, _one_of("tresca", "von_mises"), "tresca"),
+        "safety_factor": (FLOAT, _at_least_one, 1.0),
+        "axial_force_n": (FLOAT, None, 0.0),
+        "characteristic_length_m": (FLOAT, _positive, None),
+        "wrench": (FLOATS, _vec(6), None),
+    },
+    "hand": {
+        "link_lengths_m": (FLOATS, _vec(None, _positive), REQUIRED),
+        "base_position_m": (FLOATS, _vec(2), REQUIRED),
+        "base_angle_rad": (FLOAT, None, REQUIRED),
+        "joint_angles_rad": (FLOATS, None, REQUIRED),
+        "contact_links": (INTS, _vec(None, _nonneg), REQUIRED),
+        "contact_distances_m": (FLOATS, _vec(None, _nonneg), REQUIRED),
+    },
+    "contacts": {
+        "max_force_n": (FLOAT, _positive, REQUIRED),
+        "min_normal_force_n": (FLOAT, _nonneg, 0.0),
+        "friction_coefficient": (FLOAT, _nonneg, REQUIRED),
+        "friction_margin": (FLOAT, _fraction, 0.0),
+        "stiffness": ("stiffness", None, 1.0),
+    },
+    "simulation": {
+        "vertices": (INT, _min_int(4), 42),
+        "timestep_s": (FLOAT, lambda v: None if 0 < v <= 0.01 else "must be in (0, 0.01]", 0.001),
+        "close_s": (FLOAT, _positive, 0.3),
+        "ramp_s": (FLOAT, _positive, 1.2),
+        "hold_s": (FLOAT, _positive, 0.6),
+        "load_mode": (STR, _one_of("follower", "dead"), "follower"),
+        "gravity": (BOOL, None, False),
+        "finger_width_m": (FLOAT, _positive, 0.01),
+        "link_thickness_m": (FLOAT, _positive, 0.004),
+        "palm_mass_kg": (FLOAT, _positive, 0.2),
+    },
+}
+
+
+def _type_ok(kind: str, v: Any) -> bool:
+    def is_num(x):
+        return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+
+    if kind == FLOAT:
+        return is_num(v)
+    if kind == INT:
+        return isinstance(v, int) and not isinstance(v, bool)
+    if kind == STR:
+        return isinstance(v, str)
+    if kind == BOOL:
+        return isinstance(v, bool)
+    if kind == FLOATS:
+        return isinstance(v, list) and all(is_num(x) for x in v)
+    if kind == INTS:
+        return isinstance(v, list) and all(isinstance(x, int) and not isinstance(x, bool) for x in v)
+    if kind == "stiffness":
+        if is_num(v):
+            return True
+        if isinstance(v, list):
+            return all(is_num(x) for x in v) or all(isinstance(r, list) and all(is_num(x) for x in r) for r in v)
+    return False
+
+
+TYPE_WORDS = {
+    FLOAT: "a finite number",
+    INT: "an integer",
+    STR: "a string",
+    BOOL: "true or false",
+    FLOATS: "a list of numbers",
+    INTS: "a list of integers",
+    "stiffness": "a number, a list of numbers or a list of [normal, t1, t2] lists",
+}
+
+
+def _read(data: dict) -> tuple[dict[str, dict[str, Any]], list[str]]:
+    """Type- and range-check every key; return the values (with defaults) and all problems."""
+    problems: list[str] = []
+    values: dict[str, dict[str, Any]] = {}
+    if not isinstance(data, dict):
+        return {}, ["the file must be a TOML table"]
+    for key in data:
+        if key not in SCHEMA[""] and key not in SCHEMA:
+            problems.append(f"unknown key {key!r}; allowed: {', '.join(sorted(set(SCHEMA) - {''} | set(SCHEMA[''])))}")
+    for section, keys in SCHEMA.items():
+        table = data if section == "" else data.get(section, {})
+        if section and not isinstance(table, dict):
+            problems.append(f"[{section}] must be a table, got {type(table).__name__}")
+            table = {}
+        values[section] = {}
+        if section:
+            for key in table:
+                if key not in keys:
+                    problems.append(f"unknown key {section}.{key}; allowed in [{section}]: {', '.join(keys)}")
+        for key, (kind, check, default) in keys.items():
+            label = f"{section}.{key}" if section else key
+            if key not in table:
+                if default is REQUIRED:
+                    problems.append(f"missing key {label} ({TYPE_WORDS[kind]})")
+                values[section][key] = None if default is REQUIRED else default
+                continue
+            v = table[key]
+            if not _type_ok(kind, v):
+                problems.append(f"{label} = {v!r} is not allowed: it must be {TYPE_WORDS[kind]}")
+                values[section][key] = None
+                continue
+            if kind == FLOAT:
+                v = float(v)
+            if kind == FLOATS:
+                v = [float(x) for x in v]
+            msg = check(v) if check else None
+            if msg:
+                problems.append(f"{label} = {v!r} is not allowed: it {msg}")
+                values[section][key] = None
+                continue
+            values[section][key] = v
+    return values, problems
+
+
+def _cross_checks(v: dict[str, dict[str, Any]]) -> list[str]:
+    p: list[str] = []
+    b, h, c, s = v["beam"], v["hand"], v["contacts"], v["simulation"]
+    shape = b["section"]
+    if shape in ("circle", "hollow_circle") and b["radius_m"] is None:
+        p.append(f"beam.radius_m is required for section {shape!r}")
+    if shape == "hollow_circle":
+        if b["inner_radius_m"] is None:
+            p.append("beam.inner_radius_m is required for section 'hollow_circle'")
+        elif b["radius_m"] is not None and b["inner_radius_m"] >= b["radius_m"]:
+            p.append(
+                f"beam.inner_radius_m = {b['inner_radius_m']} must be smaller than beam.radius_m = {b['radius_m']}"
+            )
+    if shape == "rectangle":
+        for k in ("width_m", "height_m"):
+            if b[k] is None:
+                p.append(f"beam.{k} is required for section 'rectangle'")
+    if b["shear_modulus_pa"] is None and b["poisson_ratio"] is None:
+        p.append("give beam.shear_modulus_pa or beam.poisson_ratio (G = E / (2 (1 + nu)))")
+    if b["shear_modulus_pa"] is not None and b["poisson_ratio"] is not None:
+        p.append("give only one of beam.shear_modulus_pa and beam.poisson_ratio")
+    if b["grasp_station_m"] is not None and b["length_m"] is not None and b["grasp_station_m"] > b["length_m"]:
+        p.append(f"beam.grasp_station_m = {b['grasp_station_m']} lies beyond beam.length_m = {b['length_m']}")
+    if c["min_normal_force_n"] is not None and c["max_force_n"] is not None and c["min_normal_force_n"] > c["max_force_n"]:
+        p.append(
+            f"contacts.min_normal_force_n = {c['min_normal_force_n']} is above contacts.max_force_n = "
+            f"{c['max_force_n']}; the smallest normal force must not exceed the largest force"
+        )
+    nq = len(h["link_lengths_m"]) if h["link_lengths_m"] is not None else None
+    if nq is not None and h["joint_angles_rad"] is not None and len(h["joint_angles_rad"]) != nq:
+        p.append(f"hand.joint_angles_rad has {len(h['joint_angles_rad'])} values; hand.link_lengths_m has {nq}")
+    links, dists = h["contact_links"], h["contact_distances_m"]
+    if links is not None and dists is not None:
+        if len(links) != len(dists):
+            p.append(f"hand.contact_links has {len(links)} values but hand.contact_distances_m has {len(dists)}")
+        if not links:
+            p.append("hand.contact_links is empty: a grasp needs at least one contact")
+        if nq is not None:
+            for k in links:
+                if k >= nq:
+                    p.append(f"hand.contact_links names link {k}; the hand has links 0..{nq - 1}")
+            for k, d in zip(links, dists):
+                if k < nq and h["link_lengths_m"] is not None and d > h["link_lengths_m"][k]:
+                    p.append(f"hand.contact_distances_m = {d} lies beyond link {k} of length {h['link_lengths_m'][k]}")
+    stiff = c["stiffness"]
+    if stiff is not None and links is not None:
+        arr = np.asarray(stiff, dtype=float)
+        n = len(links)
+        if not (arr.ndim == 0 or arr.shape == (n,) or arr.shape == (n, 3)):
+            p.append(f"contacts.stiffness has shape {arr.shape}; allowed: a scalar, ({n},) or ({n}, 3)")
+        elif np.any(arr <= 0):
+            p.append(f"contacts.stiffness = {stiff!r} is not allowed: every value must be > 0")
+    if s["close_s"] is not None and s["timestep_s"] is not None and s["close_s"] < 10 * s["timestep_s"]:
+        p.append("simulation.close_s must last at least 10 time steps")
+    return p
+
+
+def _geometry_checks(scn: Scenario) -> list[str]:
+    """Contacts must lie on the beam's surface and press into it."""
+    p = []
+    sec = scn.beam.section
+    for c in scn.contacts():
+        pos, n = c.position_m, c.normal
+        if sec.shape in ("circle", "hollow_circle"):
+            r = float(np.hypot(pos[0], pos[1]))
+            if abs(r - sec.radius_m) > 1e-6 * max(sec.radius_m, 1e-3) + 1e-9:
+                p.append(
+                    f"contact {c.name} on link {c.link} sits {r:.6g} m from the beam axis; it must touch the surface "
+                    f"at radius {sec.radius_m} m: adjust hand.base_position_m, joint angles or contact distances"
+                )
+        else:
+            hx, hy = sec.width_m / 2, sec.height_m / 2
+            on_side = (abs(abs(pos[0]) - hx) < 1e-9 and abs(pos[1]) <= hy + 1e-9) or (
+                abs(abs(pos[1]) - hy) < 1e-9 and abs(pos[0]) <= hx + 1e-9
+            )
+            if not on_side:
+                p.append(f"contact {c.name} at {pos[:2].tolist()} m is not on the rectangle's boundary")
+        if np.dot(n[:2], -pos[:2]) <= 0:
+            p.append(
+                f"contact {c.name}: its normal {np.round(n, 6).tolist()} points out of the beam; the finger must "
+                "wrap the beam so each link's inner side faces the axis (check hand.base_angle_rad and joint angles)"
+            )
+    return p
+
+
+def parse_scenario(text: str, source: str = "<string>") -> Scenario:
+    """Parse and validate a scenario from TOML text.
+
+    Raises:
+        ScenarioError: Broken TOML (with its line) or every problem found in the values.
+    """
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"broken TOML: {exc}", source=source) from None
+    values, problems = _read(data)
+    if not problems:
+        problems += _cross_checks(values)
+    if problems:
+        raise ScenarioError(problems, source=source)
+    b, lim, fail, h, c, s = (values[k] for k in ("beam", "limits", "failure", "hand", "contacts", "simulation"))
+    section = Section(
+        shape=b["section"],
+        radius_m=b["radius_m"] or 0.0,
+        inner_radius_m=b["inner_radius_m"] or 0.0,
+        width_m=b["width_m"] or 0.0,
+        height_m=b["height_m"] or 0.0,
+    )
+    e = b["youngs_modulus_pa"]
+    g = b["shear_modulus_pa"] if b["shear_modulus_pa"] is not None else e / (2 * (1 + b["poisson_ratio"]))
+    beam = Beam(
+        section=section,
+        material=Material(e, g, b["yield_strength_pa"], b["density_kg_m3"]),
+        length_m=b["length_m"],
+        grasp_station_m=b["grasp_station_m"] if b["grasp_station_m"] is not None else b["length_m"],
+    )
+    n = len(h["contact_links"])
+    scn = Scenario(
+        name=values[""]["name"],
+        description=values[""]["description"],
+        source=source,
+        beam=beam,
+        limits=Limits(lim["max_deflection_m"], lim["max_twist_rad"]),
+        failure=FailureRequest(
+            criterion=fail["criterion"],
+            safety_factor=fail["safety_factor"],
+            axial_force_n=fail["axial_force_n"],
+            characteristic_length_m=fail["characteristic_length_m"],
+            wrench=tuple(fail["wrench"]) if fail["wrench"] is not None else None,
+        ),
+        finger=PlanarFinger(
+            link_lengths_m=tuple(h["link_lengths_m"]),
+            base_position_m=tuple(h["base_position_m"]),
+            base_angle_rad=h["base_angle_rad"],
+            joint_angles_rad=tuple(h["joint_angles_rad"]),
+        ),
+        contact_links=tuple(h["contact_links"]),
+        contact_distances_m=tuple(h["contact_distances_m"]),
+        contact_limits=ContactLimits.uniform(
+            n, c["max_force_n"], c["min_normal_force_n"], c["friction_coefficient"], c["friction_margin"]
+        ),
+        stiffness=c["stiffness"],
+        simulation=SimulationSettings(**s),
+        text=text,
+    )
+    try:
+        geo = _geometry_checks(scn)
+    except YieldGraspError as exc:
+        geo = [str(exc)]
+    if geo:
+        raise ScenarioError(geo, source=source)
+    return scn
+
+
+def packaged_scenarios() -> list[str]:
+    """Names of the scenarios that ship with the package."""
+    root = resources.files("yieldgrasp") / "scenarios"
+    return sorted(p.name[:-5] for p in root.iterdir() if p.name.endswith(".toml"))
+
+
+def scenario_text(name: str) -> str:
+    """The TOML text of a packaged scenario.
+
+    Raises:
+        ScenarioError: Unknown name.
+    """
+    if name not in packaged_scenarios():
+        raise ScenarioError(
+            f"no packaged scenario named {name!r}; packaged: {', '.join(packaged_scenarios())} "
+            "(or pass the path of a .toml file)"
+        )
+    return (resources.files("yieldgrasp") / "scenarios" / f"{name}.toml").read_text(encoding="utf-8")
+
+
+def load_scenario(name_or_path: str | Path | None = None) -> Scenario:
+    """Load a packaged scenario by name or a scenario file by path (default: ``paper``).
+
+    Raises:
+        ScenarioError: Unknown name, unreadable file, or invalid content.
+    """
+    target = DEFAULT_SCENARIO if name_or_path is None else str(name_or_path)
+    if target in packaged_scenarios():
+        return parse_scenario(scenario_text(target), source=target)
+    path = Path(target)
+    if not path.exists():
+        raise ScenarioError(
+            f"{target!r} is neither a packaged scenario ({', '.join(packaged_scenarios())}) nor an existing file"
+        )
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError(f"cannot read {path}: {exc}") from None
+    return parse_scenario(text, source=str(path))
