@@ -33,7 +33,8 @@ class SimulationSettings:
         timestep_s: Time step (s).
         close_s: Closing phase: joint torques ramp to the closing grasp, no task wrench (s).
         ramp_s: Ramp phase: task wrench and torques ramp to the plan (s).
-        hold_s: Hold phase at the full plan (s); the checks are made here.
+        hold_s: Shortest hold at the full plan (s); the checks are made over the hold.
+        max_hold_s: The hold goes on until the grasp is static, at most this long (s).
         load_mode: ``follower`` (force stays normal to the beam at the grasp) or ``dead`` (fixed direction).
         gravity: Gravity on the beam (the hand's weight is carried by the manipulator).
         finger_width_m: Link size along the beam axis (m).
@@ -46,6 +47,7 @@ class SimulationSettings:
     close_s: float = 0.3
     ramp_s: float = 1.2
     hold_s: float = 0.6
+    max_hold_s: float = 8.0
     load_mode: str = "follower"
     gravity: bool = False
     finger_width_m: float = 0.01
@@ -194,6 +196,7 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "close_s": (FLOAT, _positive, 0.3),
         "ramp_s": (FLOAT, _positive, 1.2),
         "hold_s": (FLOAT, _positive, 0.6),
+        "max_hold_s": (FLOAT, _positive, 8.0),
         "load_mode": (STR, _one_of("follower", "dead"), "follower"),
         "gravity": (BOOL, None, False),
         "finger_width_m": (FLOAT, _positive, 0.01),

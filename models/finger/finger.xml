@@ -1,0 +1,63 @@
+<!-- A planar finger of three revolute joints (Abdeetedal & Kermani 2016, Fig. 3b), carried by a free hand base.
+     Body frames: the palm frame is the object frame of the paper (z along the beam axis); each link lies along
+     its body's +x at q = 0 and turns about -z (positive closes the finger clockwise). The link's inner face is the
+     plane y = 0 of its body, so the joint axes sit on the 22 mm square tangent to the beam section. -->
+<mujoco model="yieldgrasp finger">
+  <compiler angle="radian" autolimits="true"/>
+
+  <default>
+    <default class="finger">
+      <joint type="hinge" axis="0 0 -1" damping="0.002" armature="1e-5"/>
+      <motor ctrlrange="-10 10" gear="1"/>
+      <default class="visual">
+        <geom type="box" contype="0" conaffinity="0" group="2" density="0" material="link"/>
+      </default>
+      <default class="collision">
+        <geom type="box" group="3" condim="3" friction="1 0.005 0.0001" solref="0.001 1"
+              solimp="0.99 0.999 0.0005 0.5 2" density="1200" rgba="0.3 0.3 0.9 0.4"/>
+      </default>
+    </default>
+  </default>
+
+  <asset>
+    <material name="link" rgba="0.85 0.55 0.2 1" specular="0.3" shininess="0.5"/>
+    <material name="palm" rgba="0.35 0.35 0.4 1" specular="0.2"/>
+  </asset>
+
+  <worldbody>
+    <body name="palm" childclass="finger" pos="0.4 0 0" quat="0.5 0.5 0.5 0.5" gravcomp="1">
+      <freejoint name="palm"/>
+      <inertial pos="0 0 0" mass="0.2" diaginertia="2e-4 2e-4 2e-4"/>
+      <site name="grasp" pos="0 0 0" size="0.002" rgba="1 0 0 1" group="4"/>
+      <geom name="palm" class="visual" material="palm" size="0.006 0.006 0.005" pos="-0.017 -0.017 0"/>
+      <body name="link1" pos="-0.011 -0.011 0" quat="0.7071067811865476 0 0 0.7071067811865476" gravcomp="1">
+        <joint name="joint1"/>
+        <geom name="link1_visual" class="visual" size="0.011 0.002 0.005" pos="0.011 0.002 0"/>
+        <geom name="link1" class="collision" size="0.011 0.002 0.005" pos="0.011 0.002 0"/>
+        <site name="contact1" pos="0.011 0 0" size="0.001" group="4"/>
+        <body name="link2" pos="0.022 0 0" gravcomp="1">
+          <joint name="joint2"/>
+          <geom name="link2_visual" class="visual" size="0.011 0.002 0.005" pos="0.011 0.002 0"/>
+          <geom name="link2" class="collision" size="0.011 0.002 0.005" pos="0.011 0.002 0"/>
+          <site name="contact2" pos="0.011 0 0" size="0.001" group="4"/>
+          <body name="link3" pos="0.022 0 0" gravcomp="1">
+            <joint name="joint3"/>
+            <geom name="link3_visual" class="visual" size="0.011 0.002 0.005" pos="0.011 0.002 0"/>
+            <geom name="link3" class="collision" size="0.011 0.002 0.005" pos="0.011 0.002 0"/>
+            <site name="contact3" pos="0.011 0 0" size="0.001" group="4"/>
+          </body>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+
+  <contact>
+    <exclude body1="link1" body2="link3"/>
+  </contact>
+
+  <actuator>
+    <motor name="joint1" class="finger" joint="joint1"/>
+    <motor name="joint2" class="finger" joint="joint2"/>
+    <motor name="joint3" class="finger" joint="joint3"/>
+  </actuator>
+</mujoco>

@@ -1,0 +1,296 @@
+"""The MuJoCo scene: the paper's 3-joint finger wrapped round a flexible cantilever (stage 4).
+
+World frame: the rod lies along +x from its clamp at the origin; the object frame of the plan (z along the
+beam axis) maps to the world as ``x_o = +y``, ``y_o = +z``, ``z_o = +x``, so the paper's force along y_o bends
+the beam in the vertical plane. The finger comes from ``models/finger/finger.xml`` and is edited with
+:class:`mujoco.MjSpec`; the rod comes from ``models/beam/beam.xml``, whose ``flexcomp`` element is rewritten
+from the scenario with ElementTree, because a flexcomp is expanded by the XML parser and MjSpec cannot create
+one. ``models/scene.xml`` is the paper scene in plain MJCF; :func:`build_scene` makes the same for any
+scenario.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from yieldgrasp.exceptions import SimulationError
+from yieldgrasp.scenario import Scenario
+
+#: Rotation from the plan's object frame to the world (columns: x_o, y_o, z_o in world coordinates).
+OBJECT_TO_WORLD = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+OBJECT_TO_WORLD_QUAT = (0.5, 0.5, 0.5, 0.5)
+
+#: Contact parameters measured to hold the 100 N grip without tunnelling or creep (shared/notes, docs/beam-model.md).
+CONTACT_SOLREF = (0.001, 1.0)
+CONTACT_SOLIMP = (0.99, 0.999, 0.0005, 0.5, 2.0)
+#: Stiffness of the joint-1 servo (N*m/rad); see :func:`servo_joints`.
+SERVO_STIFFNESS_N_M_RAD = 5.0
+
+
+def models_dir() -> Path:
+    """The ``models/`` folder: inside the installed wheel, or at the repository root for an editable install."""
+    packaged = Path(str(resources.files("yieldgrasp"))) / "models"
+    if (packaged / "finger" / "finger.xml").exists():
+        return packaged
+    repo = Path(__file__).resolve().parents[2] / "models"
+    if (repo / "finger" / "finger.xml").exists():
+        return repo
+    raise SimulationError(
+        f"the MJCF models are missing (looked in {packaged} and {repo}); reinstall yieldgrasp with 'pip install .'"
+    )
+
+
+def rod_points_m(length_m: float, vertices: int) -> np.ndarray:
+    """Axial positions of the rod vertices (m), shape (vertices,).
+
+    The spacing is ``h = L / (vertices - 2)``; the first edge ``[-h/2, h/2]`` is centred on the clamp (``<pin
+    id="0 1"/>`` clamps it whole) and the last ``[L - h/2, L + h/2]`` on the beam's end. Both ends are then
+    second-order accurate: with points from 0 to L the free length is off by h/2 (first order).
+    """
+    h = length_m / (vertices - 2)
+    return -h / 2 + h * np.arange(vertices)
+
+
+def beam_mjcf(scenario: Scenario) -> str:
+    """The rod MJCF for a scenario: ``models/beam/beam.xml`` with its flexcomp rewritten (ElementTree)."""
+    beam, sim = scenario.beam, scenario.simulation
+    sec = beam.section
+    if sec.shape != "circle":
+        raise SimulationError(
+            f"the MuJoCo rod supports only section 'circle' (MuJoCo's 1D flex section 'box' has a different "
+            f"torsion model and 'hollow_circle' has none); got {sec.shape!r}. Analyse it with 'yieldgrasp solve'"
+        )
+    tree = ET.parse(models_dir() / "beam" / "beam.xml")
+    flex = tree.getroot().find(".//flexcomp")
+    xs = rod_points_m(beam.length_m, sim.vertices)
+    h = xs[1] - xs[0]
+    flex.set("point", " ".join(f"{x:.9g} 0 0" for x in xs))
+    flex.set("element", " ".join(f"{i} {i + 1}" for i in range(sim.vertices - 1)))
+    flex.set("radius", f"{sec.radius_m:.9g}")
+    flex.set("mass", f"{beam.material.density_kg_m3 * sec.area_m2 * (beam.length_m + h):.9g}")
+    el = flex.find("elasticity")
+    el.set("young", f"{beam.material.youngs_modulus_pa:.9g}")
+    el.set("shear", f"{beam.material.shear_modulus_pa:.9g}")
+    contact = flex.find("contact")
+    mu = float(scenario.contact_limits.friction_coefficient.max())
+    contact.set("friction", f"{mu:.9g} 0.005 0.0001")
+    clamp = tree.getroot().find(".//geom[@name='clamp']")
+    clamp.set("size", f"0.02 {2.5 * sec.radius_m:.6g} {2.5 * sec.radius_m:.6g}")
+    return ET.tostring(tree.getroot(), encoding="unicode")
+
+
+def servo_joints(J: np.ndarray, G: np.ndarray) -> np.ndarray:
+    """Joints whose motion moves every contact rigidly (their J column lies in range(G^T)), shape (n_q,) bool.
+
+    Such a joint (joint 1 of the paper's finger) makes no internal force, so its angle is not held by the
+    contacts: with a wrench-controlled hand base it is a neutral mode of the hand. The rollout holds it with a
+    spring about the grasp angle on top of the planned torque; at equilibrium the spring's share is reported.
+    """
+    P = G.T @ np.linalg.pinv(G.T)
+    out = np.zeros(J.shape[1], dtype=bool)
+    for j in range(J.shape[1]):
+        col = J[:, j]
+        nrm = np.linalg.norm(col)
+        out[j] = nrm > 0 and np.linalg.norm(col - P @ col) <= 1e-9 * nrm
+    return out
+
+
+def _edit_finger(spec: mujoco.MjSpec, scenario: Scenario, servo: np.ndarray, torque_limit: float) -> None:
+    finger, sim = scenario.finger, scenario.simulation
+    if finger.n_joints != 3:
+        raise SimulationError(
+            f"the MuJoCo finger model has 3 joints; the scenario's hand has {finger.n_joints}. "
+            "Analyse other hands with 'yieldgrasp solve'"
+        )
+    mu = float(scenario.contact_limits.friction_coefficient.max())
+    palm = spec.body("palm")
+    palm.pos = [scenario.beam.grasp_station_m, 0.0, 0.0]
+    palm.quat = list(OBJECT_TO_WORLD_QUAT)
+    palm.mass = sim.palm_mass_kg
+    half_t, half_w = sim.link_thickness_m / 2, sim.finger_width_m / 2
+    base = spec.body("link1")
+    base.pos = [finger.base_position_m[0], finger.base_position_m[1], 0.0]
+    base.quat = [math.cos(finger.base_angle_rad / 2), 0.0, 0.0, math.sin(finger.base_angle_rad / 2)]
+    palm_geom = spec.geom("palm")
+    palm_geom.pos = [finger.base_position_m[0] - 3 * half_t, finger.base_position_m[1] - 3 * half_t, 0.0]
+    palm_geom.size = [3 * half_t, 3 * half_t, half_w]
+    for k, length in enumerate(finger.link_lengths_m, start=1):
+        if k > 1:
+            spec.body(f"link{k}").pos = [finger.link_lengths_m[k - 2], 0.0, 0.0]
+        for name in (f"link{k}", f"link{k}_visual"):
+            g = spec.geom(name)
+            g.size = [length / 2, half_t, half_w]
+            g.pos = [length / 2, half_t, 0.0]
+        spec.geom(f"link{k}").friction = [mu, 0.005, 0.0001]
+        spec.geom(f"link{k}").solref = list(CONTACT_SOLREF)
+        spec.geom(f"link{k}").solimp = list(CONTACT_SOLIMP)
+        joint = spec.joint(f"joint{k}")
+        joint.armature = 1e-4
+        if servo[k - 1]:
+            joint.stiffness = [SERVO_STIFFNESS_N_M_RAD, 0.0, 0.0]
+            joint.springref = float(finger.joint_angles_rad[k - 1])
+            joint.damping = [0.05 * SERVO_STIFFNESS_N_M_RAD, 0.0, 0.0]
+        spec.actuator(f"joint{k}").ctrlrange = [-torque_limit, torque_limit]
+    for k, d in zip(scenario.contact_links, scenario.contact_distances_m):
+        spec.site(f"contact{k + 1}").pos = [d, 0.0, 0.0]
+
+
+def _add_world(spec: mujoco.MjSpec, scenario: Scenario) -> None:
+    sim = scenario.simulation
+    spec.modelname = f"yieldgrasp {scenario.name}"
+    spec.option.timestep = sim.timestep_s
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_DISCRETE
+    spec.option.solver = mujoco.mjtSolver.mjSOL_NEWTON
+    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    spec.option.impratio = 100.0
+    spec.option.tolerance = 1e-10
+    spec.option.iterations = 200
+    spec.option.gravity = [0.0, 0.0, -9.81 if sim.gravity else 0.0]
+    length = scenario.beam.length_m
+    spec.stat.center = [length / 2, 0.0, -length / 8]
+    spec.stat.extent = 1.25 * length
+    spec.visual.headlight.diffuse = [0.6, 0.6, 0.6]
+    spec.visual.headlight.ambient = [0.3, 0.3, 0.3]
+    spec.visual.headlight.specular = [0.0, 0.0, 0.0]
+    spec.visual.global_.offwidth = 1280
+    spec.visual.global_.offheight = 960
+    spec.visual.map.force = 0.002
+    spec.visual.scale.forcewidth = 0.004
+    spec.add_texture(
+        name="skybox", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX, builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
+        rgb1=[0.3, 0.5, 0.7], rgb2=[0.0, 0.0, 0.0], width=512, height=3072,
+    )
+    spec.add_texture(
+        name="groundplane", type=mujoco.mjtTexture.mjTEXTURE_2D, builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
+        mark=mujoco.mjtMark.mjMARK_EDGE, rgb1=[0.2, 0.3, 0.4], rgb2=[0.1, 0.2, 0.3], markrgb=[0.8, 0.8, 0.8],
+        width=300, height=300,
+    )
+    mat = spec.add_material(name="groundplane", texuniform=True, texrepeat=[5, 5], reflectance=0.2)
+    mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "groundplane"
+    world = spec.worldbody
+    world.add_light(pos=[length / 2, -1.5 * length, 2 * length], dir=[0, 0.6, -0.8], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
+    world.add_geom(
+        name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, pos=[0, 0, -0.9 * length], size=[0, 0, 0.05],
+        material="groundplane", contype=0, conaffinity=0,
+    )
+    world.add_camera(name="side", pos=[length / 2, -1.9 * length, -0.2 * length], xyaxes=[1, 0, 0, 0, 0, 1], fovy=45)
+    station = scenario.beam.grasp_station_m
+    world.add_camera(name="closeup", pos=[station + 0.16, 0, -0.06], xyaxes=[0, 1, 0, 0, 0.35, 0.94], fovy=22)
+
+
+@dataclass(frozen=True)
+class SceneModel:
+    """A compiled scene and the indices the rollout needs.
+
+    Attributes:
+        model: The compiled model.
+        xml: The scene as plain MJCF (``python -m mujoco.viewer`` opens it).
+        palm_body: Body id of the hand base.
+        link_geoms: Collision geom id of each finger link, shape (n_q,).
+        joint_qpos: qpos address of each finger joint, shape (n_q,).
+        joint_dof: dof address of each finger joint, shape (n_q,).
+        servo: Which joints carry the neutral-mode spring, shape (n_q,).
+        twist_qpos: qpos address of the rod's last twist joint (the material angle of the last edge).
+        flex_id: Id of the rod flex.
+        vertex_bodies: Body id of each rod vertex, shape (vertices,).
+        rest_points_m: Axial rest positions of the vertices (m), shape (vertices,).
+        key_closed: Id of the keyframe with the finger closed on the beam.
+    """
+
+    model: mujoco.MjModel
+    xml: str
+    palm_body: int
+    link_geoms: np.ndarray
+    joint_qpos: np.ndarray
+    joint_dof: np.ndarray
+    servo: np.ndarray
+    twist_qpos: int
+    flex_id: int
+    vertex_bodies: np.ndarray
+    rest_points_m: np.ndarray
+    key_closed: int
+
+
+def build_scene(scenario: Scenario, torque_limit_n_m: float = 10.0, J: np.ndarray | None = None, G: np.ndarray | None = None) -> SceneModel:
+    """Build, compile and index the scene for a scenario.
+
+    Args:
+        scenario: The scenario.
+        torque_limit_n_m: Actuator torque range (N*m), symmetric.
+        J: Hand Jacobian (default: the scenario's); with G, decides which joints get the neutral-mode servo.
+        G: Grasp matrix (default: from the scenario's contacts).
+
+    Returns:
+        The scene.
+
+    Raises:
+        SimulationError: A scenario the MuJoCo model cannot represent, or a compile error.
+    """
+    from yieldgrasp.grasp import grasp_matrix
+
+    if J is None:
+        J = scenario.hand_jacobian()
+    if G is None:
+        G = grasp_matrix(scenario.contacts())
+    servo = servo_joints(J, G)
+    spec = mujoco.MjSpec.from_string(beam_mjcf(scenario))
+    finger = mujoco.MjSpec.from_file(str(models_dir() / "finger" / "finger.xml"))
+    _edit_finger(finger, scenario, servo, torque_limit_n_m)
+    spec.worldbody.add_frame().attach_body(finger.body("palm"), "finger/", "")
+    _add_world(spec, scenario)
+    try:
+        model = spec.compile()
+    except ValueError as exc:
+        raise SimulationError(f"MuJoCo could not compile the scene for {scenario.name!r}: {exc}") from None
+    q0 = model.qpos0.copy()
+    jq = np.array([model.jnt_qposadr[model.joint(f"finger/joint{k}").id] for k in (1, 2, 3)])
+    q0[jq] = scenario.finger.joint_angles_rad
+    key = spec.add_key(name="closed", qpos=q0.tolist())
+    del key
+    model = spec.compile()
+    xml = spec.to_xml()
+    n = scenario.simulation.vertices
+    flex_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_FLEX, "beam")
+    vadr = model.flex_vertadr[flex_id]
+    return SceneModel(
+        model=model,
+        xml=xml,
+        palm_body=model.body("finger/palm").id,
+        link_geoms=np.array([model.geom(f"finger/link{k}").id for k in (1, 2, 3)]),
+        joint_qpos=jq,
+        joint_dof=np.array([model.jnt_dofadr[model.joint(f"finger/joint{k}").id] for k in (1, 2, 3)]),
+        servo=servo,
+        twist_qpos=int(model.jnt_qposadr[model.joint("beam_twist").id]),
+        flex_id=flex_id,
+        vertex_bodies=model.flex_vertbodyid[vadr : vadr + n].copy(),
+        rest_points_m=rod_points_m(scenario.beam.length_m, n),
+        key_closed=model.key("closed").id,
+    )
+
+
+def rod_stiffness(model: mujoco.MjModel, rest_points_m: np.ndarray, flex_id: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Bending and torsional stiffness per interior vertex as compiled, E*I and G*J (N*m^2), shapes (k,).
+
+    MuJoCo stores per interior vertex ``EI / (2 l)`` and ``GJ / (2 l)``, l the vertex's Voronoi length (half the
+    two adjacent edges); this decodes ``mjModel.flex_bending``, a layout the tests pin down.
+
+    Args:
+        model: The compiled model.
+        rest_points_m: Axial rest positions of the rod's vertices (m), shape (vertices,).
+        flex_id: The rod's flex id.
+    """
+    data = np.asarray(model.flex_bending)
+    adr = int(model.flex_bendingadr[flex_id])
+    count = int(round(data[adr]))
+    block = data[adr + 1 : adr + 1 + 10 * count].reshape(count, 10)
+    x = np.asarray(rest_points_m, dtype=float)
+    prev, mid, nxt = (block[:, k].astype(int) for k in range(3))
+    voronoi = 0.5 * (np.abs(x[mid] - x[prev]) + np.abs(x[nxt] - x[mid]))
+    return 2.0 * block[:, 4] * voronoi, 2.0 * block[:, 8] * voronoi

@@ -1,0 +1,418 @@
+"""The MuJoCo validation rollout (stage 5): execute the plan and check every claim it makes.
+
+Phases: *close* (the joint torques ramp to the closing grasp, no task wrench), *ramp* (task wrench and joint
+torques ramp together to the plan, ``tau = (1 - s) tau_close + s tau_plan`` with the wrench ``s w_d``, which keeps
+every intermediate grasp a convex combination of two feasible ones), *hold* (the full plan until static). The
+hand base is wrench-controlled: it receives ``-s w_d`` at the grasp point (the beam axis at the grasp station),
+in a frame that follows the beam (``follower``) or stays fixed (``dead``), and otherwise goes wherever the beam
+takes it. Nothing here is tuned to make a check pass: the torques are stage 3's ``J^T f``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import mujoco
+import numpy as np
+
+from yieldgrasp.beam import CRITERION_SHEAR_FACTOR
+from yieldgrasp.exceptions import SimulationError
+from yieldgrasp.model import OBJECT_TO_WORLD, SERVO_STIFFNESS_N_M_RAD, SceneModel, build_scene
+from yieldgrasp.plan import Plan
+
+#: Slip speed above which a contact counts as sliding (m/s): MuJoCo's soft friction creeps below 1e-4 m/s when
+#: it sticks (shared/notes/mujoco-beam.md); 1 mm/s over a 0.6 s hold moves a contact 0.6 mm, 3 % of a link.
+SLIP_SPEED_LIMIT_M_S = 1e-3
+#: Largest relative change of the part of the contact forces the plan controls (not the passive part).
+FORCE_TRACKING_LIMIT = 0.25
+#: Divergence bounds: edge strain (the rod must stay inextensible) and contact penetration (m).
+EDGE_STRAIN_BOUND = 1e-2
+PENETRATION_BOUND_M = 2e-3
+#: The hold ends when, over the last STATIC_WINDOW_S, no contact force component changed faster than
+#: STATIC_FORCE_RATE * f_max per second and the grasp station moved slower than STATIC_TIP_SPEED_M_S.
+STATIC_WINDOW_S = 0.25
+STATIC_FORCE_RATE = 0.01
+STATIC_TIP_SPEED_M_S = 1e-3
+
+
+def smoothstep(x: float) -> float:
+    """0 to 1 with zero slope at both ends."""
+    x = min(max(x, 0.0), 1.0)
+    return x * x * (3.0 - 2.0 * x)
+
+
+@dataclass(frozen=True)
+class Check:
+    """One verdict of the rollout.
+
+    Attributes:
+        name: Short name.
+        value: The measured figure.
+        limit: Its limit.
+        unit: Unit of both.
+        passed: Whether the claim holds.
+        detail: One sentence on what was measured.
+    """
+
+    name: str
+    value: float
+    limit: float
+    unit: str
+    passed: bool
+    detail: str
+
+    def as_dict(self) -> dict:
+        """JSON-ready."""
+        return {
+            "name": self.name,
+            "value": float(self.value),
+            "limit": float(self.limit),
+            "unit": self.unit,
+            "passed": bool(self.passed),
+            "detail": self.detail,
+        }
+
+
+@dataclass(frozen=True)
+class RolloutResult:
+    """A finished rollout.
+
+    Attributes:
+        timeseries: Arrays sampled every ``sample_dt_s`` (see :func:`run_rollout` for the keys).
+        checks: The verdicts.
+        passed: Every check passed.
+        load_mode: ``follower`` or ``dead``.
+        tip_deflection_m: Deflection of the grasp station at the end of the hold (m).
+        tip_twist_rad: Twist of the grasp station at the end (rad).
+        max_friction_ratio: Largest ``|f_t| / (mu f_n)`` over the hold.
+        max_slip_speed_m_s: Largest slip speed over the hold (m/s).
+        min_normal_force_n: Smallest normal force over the hold (N).
+        root_safety_ratio: ``S_y / sigma_eq`` at the root at the end (below 1: yields).
+        force_split: Relative difference of simulated and planned forces, passive part and the rest.
+        steps: Simulation steps.
+        wall_s: Wall time (s).
+        xml: The scene MJCF.
+    """
+
+    timeseries: dict[str, np.ndarray] = field(repr=False)
+    checks: tuple[Check, ...]
+    passed: bool
+    load_mode: str
+    tip_deflection_m: float
+    tip_twist_rad: float
+    max_friction_ratio: float
+    max_slip_speed_m_s: float
+    min_normal_force_n: float
+    root_safety_ratio: float
+    force_split: dict[str, float]
+    steps: int
+    wall_s: float
+    xml: str = field(repr=False)
+
+    @property
+    def real_time_factor(self) -> float:
+        """Simulated seconds per wall second."""
+        return float(self.timeseries["time_s"][-1]) / self.wall_s if self.wall_s > 0 else math.inf
+
+
+def _load_frame(d: mujoco.MjData, scene: SceneModel, station_edge: int, load_mode: str) -> np.ndarray:
+    """Object-to-world rotation of the load: follows the rod's tangent at the grasp (follower) or fixed (dead)."""
+    if load_mode == "dead":
+        return OBJECT_TO_WORLD
+    v = d.flexvert_xpos
+    z = v[station_edge + 1] - v[station_edge]
+    z /= np.linalg.norm(z)
+    y0 = OBJECT_TO_WORLD[:, 1]
+    y = y0 - np.dot(y0, z) * z
+    y /= np.linalg.norm(y)
+    return np.column_stack([np.cross(y, z), y, z])
+
+
+def _root_moment(vertices: np.ndarray, rest: np.ndarray, ei: float) -> float:
+    """Bending moment at the clamp from the discrete curvature of the first two free vertices (N*m).
+
+    DER curvature ``2 tan(phi / 2) / l`` at vertices 1 (s = h/2) and 2 (s = 3h/2); the moment is extrapolated
+    linearly to s = 0 (exact for an end load at small slopes, O(h^2) otherwise).
+    """
+    moments = []
+    for i in (1, 2):
+        a, b = vertices[i] - vertices[i - 1], vertices[i + 1] - vertices[i]
+        cosphi = np.dot(a, b) / (np.linalg.norm(a) * np.linalg.norm(b))
+        phi = math.acos(min(1.0, max(-1.0, cosphi)))
+        voronoi = 0.5 * ((rest[i] - rest[i - 1]) + (rest[i + 1] - rest[i]))
+        moments.append(ei * 2.0 * math.tan(phi / 2.0) / voronoi)
+    return 1.5 * moments[0] - 0.5 * moments[1]
+
+
+def _twist(d: mujoco.MjData, m: mujoco.MjModel, scene: SceneModel) -> float:
+    """Twist of the last edge relative to the clamp (rad): its material angle plus the stored reference twists."""
+    nedge = int(m.flex_edgenum[scene.flex_id])
+    adr = int(m.flex_plasticadr[scene.flex_id])
+    nvert = len(scene.rest_points_m)
+    ref = d.plastic[adr + 6 * nedge : adr + 6 * nedge + (nvert - 2)] if m.nplastic else np.zeros(0)
+    return float(d.qpos[scene.twist_qpos] + np.sum(ref))
+
+
+def run_rollout(
+    plan: Plan,
+    scene: SceneModel | None = None,
+    progress: Callable[[float], None] | None = None,
+    sample_dt_s: float = 0.005,
+) -> RolloutResult:
+    """Run the plan in MuJoCo and check it.
+
+    Args:
+        plan: From :func:`~yieldgrasp.plan.make_plan`.
+        scene: A built scene (default: built from the plan's scenario).
+        progress: Called with the fraction done.
+        sample_dt_s: Sampling period of the time series (s).
+
+    Returns:
+        The result. Time series keys: ``time_s``, ``load_fraction``, ``contact_force_n`` (T, n, 3, planned
+        contact frames), ``planned_force_n`` (T, n, 3), ``contact_count`` (T, n), ``contact_position_m``
+        (T, n, 3, object frame), ``slip_speed_m_s`` (T, n), ``friction_ratio`` (T, n), ``tip_position_m``
+        (T, 3), ``tip_deflection_m``, ``tip_twist_rad``, ``root_moment_n_m``, ``root_bending_stress_pa``,
+        ``root_shear_stress_pa``, ``root_equivalent_stress_pa``, ``root_stress_ratio`` (sigma_eq / S_y),
+        ``edge_strain_max``, ``penetration_max_m``, ``joint_angle_rad`` (T, n_q), ``joint_torque_n_m``
+        (T, n_q), ``servo_torque_n_m`` (T, n_q), ``qpos`` (T, nq) for rendering.
+
+    Raises:
+        SimulationError: The simulation diverged (NaN, bad accelerations, stretched rod, tunnelling contact).
+    """
+    scn = plan.scenario
+    sim = scn.simulation
+    torque_limit = max(10.0, 3.0 * float(np.max(np.abs(plan.torques_n_m))))
+    if scene is None:
+        scene = build_scene(scn, torque_limit, plan.grasp.J, plan.grasp.G)
+    m = scene.model
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, scene.key_closed)
+    mujoco.mj_forward(m, d)
+
+    n = plan.grasp.n_contacts
+    rotations = [c.rotation for c in plan.grasp.contacts]
+    link_of_contact = np.array([c.link for c in plan.grasp.contacts])
+    f_plan = plan.forces.contact_forces
+    f_close = plan.closing.contact_forces
+    tau_plan, tau_close = plan.torques_n_m, plan.closing_torques_n_m
+    wrench = plan.task_wrench
+    mu = scn.contact_limits.friction_coefficient
+    beam = scn.beam
+    ei, gj = beam.bending_stiffness_n_m2, beam.torsional_stiffness_n_m2
+    sec = beam.section
+    beta = CRITERION_SHEAR_FACTOR[scn.failure.criterion]
+    sigma_axial = abs(scn.failure.axial_force_n + wrench[2]) / sec.area_m2
+    rest = scene.rest_points_m
+    mids = 0.5 * (rest[1:] + rest[:-1])
+    station_edge = int(np.argmin(np.abs(mids - beam.grasp_station_m)))
+    station_rest = np.array([mids[station_edge], 0.0, 0.0])
+    rest_len = np.diff(rest)
+    q_ref = np.asarray(scn.finger.joint_angles_rad)
+
+    t_close, t_ramp, t_hold = sim.close_s, sim.ramp_s, sim.hold_s
+    t_end = t_close + t_ramp + t_hold
+    t_max = t_close + t_ramp + max(t_hold, sim.max_hold_s)
+    dt = m.opt.timestep
+    steps = int(round(t_max / dt))
+    every = max(1, int(round(sample_dt_s / dt)))
+    window = max(1, int(round(STATIC_WINDOW_S / (every * dt))))
+    static_rate = STATIC_FORCE_RATE * float(np.min(scn.contact_limits.max_force_n))
+    geom_link = {int(g): k for k, g in enumerate(scene.link_geoms)}
+
+    rec: dict[str, list] = {k: [] for k in (
+        "time_s", "load_fraction", "contact_force_n", "planned_force_n", "contact_count", "contact_position_m",
+        "slip_speed_m_s", "tip_position_m", "tip_deflection_m", "tip_twist_rad", "root_moment_n_m",
+        "edge_strain_max", "penetration_max_m", "joint_angle_rad", "joint_torque_n_m", "servo_torque_n_m", "qpos",
+    )}
+    f6 = np.zeros(6)
+    wall0 = time.perf_counter()
+    for step in range(steps + 1):
+        t = d.time
+        a = smoothstep(t / t_close)
+        s = smoothstep((t - t_close) / t_ramp)
+        d.ctrl[:] = a * ((1.0 - s) * tau_close + s * tau_plan)
+        d.qfrc_applied[:] = 0.0
+        R_load = _load_frame(d, scene, station_edge, sim.load_mode)
+        mujoco.mj_applyFT(
+            m, d, R_load @ (-s * wrench[:3]), R_load @ (-s * wrench[3:]), d.xpos[scene.palm_body],
+            scene.palm_body, d.qfrc_applied,
+        )
+        if step % every == 0 or step == steps:
+            R_obj = d.xmat[scene.palm_body].reshape(3, 3)
+            origin = d.xpos[scene.palm_body]
+            f_link = np.zeros((3, 3))
+            pos_link = np.zeros((3, 3))
+            count = np.zeros(3, dtype=int)
+            slip = np.zeros(3)
+            pen = 0.0
+            for i in range(d.ncon):
+                con = d.contact[i]
+                g1, g2 = int(con.geom[0]), int(con.geom[1])
+                if g1 in geom_link and g2 < 0:
+                    k, sign = geom_link[g1], 1.0
+                elif g2 in geom_link and g1 < 0:
+                    k, sign = geom_link[g2], -1.0
+                else:
+                    continue
+                mujoco.mj_contactForce(m, d, i, f6)
+                frame = con.frame.reshape(3, 3)
+                f_world = sign * frame.T @ f6[:3]
+                f_link[k] += R_obj.T @ f_world
+                pos_link[k] += f6[0] * (R_obj.T @ (con.pos - origin))
+                count[k] += 1
+                adr = con.efc_address
+                if adr >= 0 and con.dim >= 3:
+                    slip[k] = max(slip[k], float(np.linalg.norm(d.efc_vel[adr + 1 : adr + 3])))
+                pen = max(pen, -float(con.dist))
+            fc = np.zeros((n, 3))
+            pc = np.zeros((n, 3))
+            for ci in range(n):
+                k = link_of_contact[ci]
+                fc[ci] = rotations[ci].T @ f_link[k]
+                pc[ci] = pos_link[k] / max(fc[ci, 0], 1e-12) if fc[ci, 0] > 0 else np.nan
+            verts = d.flexvert_xpos
+            lengths = np.linalg.norm(np.diff(verts, axis=0), axis=1)
+            strain = float(np.max(np.abs(lengths / rest_len - 1.0)))
+            tip = 0.5 * (verts[station_edge] + verts[station_edge + 1])
+            disp = tip - station_rest
+            q = d.qpos[scene.joint_qpos]
+            servo = np.where(scene.servo, -SERVO_STIFFNESS_N_M_RAD * (q - q_ref), 0.0)
+            if not np.all(np.isfinite(d.qacc)) or d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0:
+                raise SimulationError(
+                    f"the simulation diverged at step {step} (t = {t:.4f} s): NaN or huge accelerations; "
+                    "lower simulation.timestep_s or raise simulation.vertices"
+                )
+            if strain > EDGE_STRAIN_BOUND:
+                raise SimulationError(
+                    f"the rod stretched by {strain:.3g} (bound {EDGE_STRAIN_BOUND}) at step {step} (t = {t:.4f} s); "
+                    "the edge equality is too soft for this load: lower simulation.timestep_s"
+                )
+            if pen > PENETRATION_BOUND_M:
+                raise SimulationError(
+                    f"a finger link penetrates the rod by {pen * 1e3:.3g} mm (bound {PENETRATION_BOUND_M * 1e3} mm) at "
+                    f"step {step} (t = {t:.4f} s): the contact is tunnelling; lower the load or the time step"
+                )
+            rec["time_s"].append(t)
+            rec["load_fraction"].append(s)
+            rec["contact_force_n"].append(fc)
+            rec["planned_force_n"].append(a * ((1 - s) * f_close + s * f_plan))
+            rec["contact_count"].append(count[link_of_contact])
+            rec["contact_position_m"].append(pc)
+            rec["slip_speed_m_s"].append(slip[link_of_contact])
+            rec["tip_position_m"].append(tip.copy())
+            rec["tip_deflection_m"].append(float(np.linalg.norm(disp[1:])))
+            rec["tip_twist_rad"].append(_twist(d, m, scene))
+            rec["root_moment_n_m"].append(_root_moment(verts, rest, ei))
+            rec["edge_strain_max"].append(strain)
+            rec["penetration_max_m"].append(pen)
+            rec["joint_angle_rad"].append(q.copy())
+            rec["joint_torque_n_m"].append(d.ctrl.copy() + servo)
+            rec["servo_torque_n_m"].append(servo)
+            rec["qpos"].append(d.qpos.copy())
+            if progress is not None:
+                progress(min(1.0, t / t_end))
+            if t >= t_end - 1e-9 and len(rec["time_s"]) > window:
+                rate = np.max(np.abs(rec["contact_force_n"][-1] - rec["contact_force_n"][-1 - window])) / STATIC_WINDOW_S
+                speed = np.linalg.norm(rec["tip_position_m"][-1] - rec["tip_position_m"][-1 - window]) / STATIC_WINDOW_S
+                if rate <= static_rate and speed <= STATIC_TIP_SPEED_M_S:
+                    break
+        if step < steps:
+            mujoco.mj_step(m, d)
+    steps = step
+    wall = time.perf_counter() - wall0
+    ts = {k: np.asarray(v) for k, v in rec.items()}
+    fc = ts["contact_force_n"]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.hypot(fc[..., 1], fc[..., 2]) / (mu[None, :] * fc[..., 0])
+    ratio = np.where(fc[..., 0] > 0, ratio, np.where(np.hypot(fc[..., 1], fc[..., 2]) > 0, np.inf, 0.0))
+    ts["friction_ratio"] = ratio
+    twist = np.abs(ts["tip_twist_rad"])
+    ts["root_bending_stress_pa"] = ts["root_moment_n_m"] * sec.outer_fibre_y_m / sec.second_moment_x_m4
+    ts["root_shear_stress_pa"] = beam.material.shear_modulus_pa * sec.radius_m * twist / mids[station_edge]
+    ts["root_equivalent_stress_pa"] = np.sqrt(
+        (ts["root_bending_stress_pa"] + sigma_axial) ** 2 + beta * ts["root_shear_stress_pa"] ** 2
+    )
+    ts["root_stress_ratio"] = ts["root_equivalent_stress_pa"] / beam.material.yield_strength_pa
+    del gj
+    return _verdict(plan, ts, scene, steps, wall)
+
+
+def _verdict(plan: Plan, ts: dict[str, np.ndarray], scene: SceneModel, steps: int, wall: float) -> RolloutResult:
+    scn = plan.scenario
+    sim, lim, cl = scn.simulation, scn.limits, scn.contact_limits
+    hold = ts["time_s"] >= sim.close_s + sim.ramp_s - 1e-9
+    fc = ts["contact_force_n"][hold]
+    count = ts["contact_count"][hold]
+    names = [c.name for c in plan.grasp.contacts]
+    in_contact = count > 0
+    worst_contact = int(np.argmin(in_contact.mean(axis=0)))
+    min_normal = float(np.min(fc[..., 0]))
+    max_ratio = float(np.max(ts["friction_ratio"][hold]))
+    max_slip = float(np.max(ts["slip_speed_m_s"][hold]))
+    max_force = float(np.max(np.linalg.norm(fc, axis=2)))
+    deflection = float(ts["tip_deflection_m"][-1])
+    twist = float(ts["tip_twist_rad"][-1])
+    ratio_end = float(ts["root_stress_ratio"][-1])
+    safety = 1.0 / ratio_end if ratio_end > 0 else math.inf
+    required = 1.0 / scn.failure.safety_factor
+    f_sim = ts["contact_force_n"][-1].ravel()
+    f_plan = plan.forces.forces
+    diff = f_sim - f_plan
+    passive = plan.grasp.passive @ (plan.grasp.passive.T @ diff)
+    rest_part = diff - passive
+    scale = float(np.linalg.norm(f_plan))
+    split = {
+        "passive_relative": float(np.linalg.norm(passive) / scale),
+        "rest_relative": float(np.linalg.norm(rest_part) / scale),
+        "total_relative": float(np.linalg.norm(diff) / scale),
+        "passive_coordinates_n": (plan.grasp.passive.T @ diff).tolist(),
+    }
+    fmin_limit = float(np.min(cl.min_normal_force_n))
+    dts = float(ts["time_s"][1] - ts["time_s"][0]) if ts["time_s"].size > 1 else 1.0
+    win = max(1, int(round(STATIC_WINDOW_S / dts)))
+    f_all = ts["contact_force_n"]
+    final_rate = float(np.max(np.abs(f_all[-1] - f_all[-1 - win])) / STATIC_WINDOW_S) if f_all.shape[0] > win else math.inf
+    rate_limit = STATIC_FORCE_RATE * float(np.min(cl.max_force_n))
+    checks = (
+        Check("contact_maintained", float(in_contact.mean()), 1.0, "fraction", bool(in_contact.all()),
+              f"share of hold samples in which every planned contact touches the beam (worst: {names[worst_contact]})"),
+        Check("min_normal_force", min_normal, fmin_limit, "N", min_normal >= fmin_limit * (1 - 1e-3),
+              "smallest normal force of any contact during the hold"),
+        Check("friction_ratio", max_ratio, 1.0, "-", max_ratio <= 1.0 + 1e-3,
+              "largest |f_t| / (mu f_n) during the hold (MuJoCo keeps it <= 1 by construction; see slip_speed)"),
+        Check("slip_speed", max_slip, SLIP_SPEED_LIMIT_M_S, "m/s", max_slip <= SLIP_SPEED_LIMIT_M_S,
+              "largest relative tangential speed at a contact during the hold"),
+        Check("max_contact_force", max_force, float(np.min(cl.max_force_n)), "N",
+              max_force <= float(np.min(cl.max_force_n)) * (1 + 1e-3), "largest contact force magnitude during the hold"),
+        Check("tip_deflection", deflection, lim.max_deflection_m, "m", deflection <= lim.max_deflection_m,
+              f"deflection of the grasp station at the end ({sim.load_mode} load)"),
+        Check("tip_twist", abs(twist), lim.max_twist_rad, "rad", abs(twist) <= lim.max_twist_rad,
+              "twist of the grasp station at the end"),
+        Check("root_yields", safety, required, "S_y/sigma_eq", safety <= required,
+              f"{scn.failure.criterion} safety ratio at the root from the rod's curvature and twist (<= limit: yields)"),
+        Check("static", final_rate, rate_limit, "N/s", final_rate <= rate_limit,
+              f"fastest change of a contact force over the last {STATIC_WINDOW_S} s (hold ended at "
+              f"{float(ts['time_s'][-1]):.2f} s; at most {sim.close_s + sim.ramp_s + max(sim.hold_s, sim.max_hold_s):.2f} s)"),
+        Check("force_tracking", split["rest_relative"], FORCE_TRACKING_LIMIT, "-",
+              split["rest_relative"] <= FORCE_TRACKING_LIMIT,
+              "difference from the planned forces outside the passive internal subspace, relative to ||f_plan||"),
+    )
+    return RolloutResult(
+        timeseries=ts,
+        checks=checks,
+        passed=all(c.passed for c in checks),
+        load_mode=sim.load_mode,
+        tip_deflection_m=deflection,
+        tip_twist_rad=twist,
+        max_friction_ratio=max_ratio,
+        max_slip_speed_m_s=max_slip,
+        min_normal_force_n=min_normal,
+        root_safety_ratio=safety,
+        force_split=split,
+        steps=steps,
+        wall_s=wall,
+        xml=scene.xml,
+    )
