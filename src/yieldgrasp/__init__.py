@@ -5,6 +5,7 @@ The pipeline, one module a stage: :mod:`~yieldgrasp.scenario`, :mod:`~yieldgrasp
 :mod:`~yieldgrasp.rollout`, :mod:`~yieldgrasp.render`, :mod:`~yieldgrasp.report`.
 """
 
+from yieldgrasp import _gl  # noqa: F401  (picks MUJOCO_GL before mujoco is imported)
 from yieldgrasp.exceptions import YieldGraspError
 from yieldgrasp.plan import Plan, make_plan
 from yieldgrasp.scenario import Scenario, load_scenario

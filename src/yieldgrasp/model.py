@@ -138,6 +138,9 @@ def _edit_finger(spec: mujoco.MjSpec, scenario: Scenario, servo: np.ndarray, tor
             joint.springref = float(finger.joint_angles_rad[k - 1])
             joint.damping = [0.05 * SERVO_STIFFNESS_N_M_RAD, 0.0, 0.0]
         spec.actuator(f"joint{k}").ctrlrange = [-torque_limit, torque_limit]
+    # The close-up camera rides on the hand base, beyond the beam's end, looking back along the axis.
+    reach = 2.2 * max(sum(finger.link_lengths_m) / 2, scenario.beam.section.characteristic_radius_m)
+    palm.add_camera(name="closeup", pos=[0.0, 0.0, 1.8 * reach], xyaxes=[1, 0, 0, 0, 1, 0], fovy=40)
     for k, d in zip(scenario.contact_links, scenario.contact_distances_m):
         spec.site(f"contact{k + 1}").pos = [d, 0.0, 0.0]
 
@@ -180,9 +183,7 @@ def _add_world(spec: mujoco.MjSpec, scenario: Scenario) -> None:
         name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, pos=[0, 0, -0.9 * length], size=[0, 0, 0.05],
         material="groundplane", contype=0, conaffinity=0,
     )
-    world.add_camera(name="side", pos=[length / 2, -1.9 * length, -0.2 * length], xyaxes=[1, 0, 0, 0, 0, 1], fovy=45)
-    station = scenario.beam.grasp_station_m
-    world.add_camera(name="closeup", pos=[station + 0.16, 0, -0.06], xyaxes=[0, 1, 0, 0, 0.35, 0.94], fovy=22)
+    world.add_camera(name="side", pos=[0.55 * length, -2.2 * length, -0.25 * length], xyaxes=[1, 0, 0, 0, 0, 1], fovy=45)
 
 
 @dataclass(frozen=True)

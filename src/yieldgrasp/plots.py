@@ -1,0 +1,129 @@
+"""Plots of a rollout (matplotlib, Agg): forces, friction, deflection and twist, root stress.
+
+Each ``*_figure`` function returns the figure, whose lines carry exactly the time series they show (the tests
+compare them); :func:`save_plots` writes one PNG per figure.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+
+def _phases(ax, ts, meta):
+    t_close, t_ramp = meta["close_s"], meta["ramp_s"]
+    ax.axvspan(0, t_close, color="0.9", lw=0)
+    ax.axvspan(t_close, t_close + t_ramp, color="0.95", lw=0)
+    ax.set_xlim(ts["time_s"][0], ts["time_s"][-1])
+    ax.set_xlabel("time (s)  [grey: close, light: ramp, white: hold]")
+
+
+def forces_figure(ts: dict, meta: dict):
+    """Normal and tangential force per contact with the smallest-normal-force line and mu f_n."""
+    f = ts["contact_force_n"]
+    t = ts["time_s"]
+    n = f.shape[1]
+    fig, axes = plt.subplots(n, 1, figsize=(8, 2.4 * n), sharex=True, squeeze=False)
+    for i, ax in enumerate(axes[:, 0]):
+        ax.plot(t, f[:, i, 0], label="normal f_n", color="C0")
+        ax.plot(t, np.hypot(f[:, i, 1], f[:, i, 2]), label="tangential |f_t|", color="C1")
+        ax.plot(t, meta["friction"][i] * f[:, i, 0], "--", label="friction limit mu f_n", color="C1", alpha=0.6)
+        ax.plot(t, ts["planned_force_n"][:, i, 0], ":", label="planned f_n", color="C0")
+        ax.axhline(meta["min_normal_force_n"], color="C3", ls="-.", label="f_min")
+        ax.axhline(meta["max_force_n"], color="k", ls="-.", lw=0.8, label="f_max")
+        ax.set_ylabel(f"{meta['names'][i]} (N)")
+        _phases(ax, ts, meta)
+    axes[0, 0].legend(loc="upper left", fontsize=7, ncol=3)
+    axes[0, 0].set_title("Contact forces in the planned contact frames")
+    fig.tight_layout()
+    return fig
+
+
+def friction_figure(ts: dict, meta: dict):
+    """|f_t| / (mu f_n) per contact with the limit 1."""
+    fig, ax = plt.subplots(figsize=(8, 3))
+    r = np.where(np.isfinite(ts["friction_ratio"]), ts["friction_ratio"], np.nan)
+    for i, name in enumerate(meta["names"]):
+        ax.plot(ts["time_s"], r[:, i], label=name)
+    ax.axhline(1.0, color="C3", ls="--", label="Coulomb limit")
+    ax.set_ylim(0, 1.2)
+    ax.set_ylabel("|f_t| / (mu f_n)")
+    ax.set_title("Friction ratio")
+    _phases(ax, ts, meta)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def motion_figure(ts: dict, meta: dict):
+    """Deflection and twist of the grasp station with their limits."""
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 4.5), sharex=True)
+    a1.plot(ts["time_s"], ts["tip_deflection_m"], label="deflection")
+    a1.axhline(meta["max_deflection_m"], color="C3", ls="--", label="limit Y")
+    a1.set_ylabel("deflection (m)")
+    a1.legend(fontsize=7)
+    a2.plot(ts["time_s"], np.degrees(np.abs(ts["tip_twist_rad"])), label="|twist|", color="C2")
+    a2.axhline(math.degrees(meta["max_twist_rad"]), color="C3", ls="--", label="limit Theta")
+    a2.set_ylabel("twist (deg)")
+    a2.legend(fontsize=7)
+    a1.set_title("Grasp station deflection and twist")
+    _phases(a1, ts, meta)
+    _phases(a2, ts, meta)
+    fig.tight_layout()
+    return fig
+
+
+def stress_figure(ts: dict, meta: dict):
+    """Equivalent stress at the root over the yield strength, with the failure line."""
+    fig, ax = plt.subplots(figsize=(8, 3))
+    ax.plot(ts["time_s"], ts["root_stress_ratio"], label=f"{meta['criterion']} sigma_eq / S_y at the root")
+    ax.axhline(meta["safety_factor"], color="C3", ls="--", label="yield x safety factor")
+    ax.set_ylabel("sigma_eq / S_y")
+    ax.set_title("Root stress ratio (above the line: the beam yields)")
+    _phases(ax, ts, meta)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+FIGURES = {
+    "plot_forces.png": forces_figure,
+    "plot_friction.png": friction_figure,
+    "plot_motion.png": motion_figure,
+    "plot_stress.png": stress_figure,
+}
+
+
+def plot_meta(plan) -> dict:
+    """What the plots need from a plan besides the time series."""
+    scn = plan.scenario
+    return {
+        "names": [c.name for c in plan.grasp.contacts],
+        "friction": scn.contact_limits.friction_coefficient.tolist(),
+        "min_normal_force_n": float(np.min(scn.contact_limits.min_normal_force_n)),
+        "max_force_n": float(np.min(scn.contact_limits.max_force_n)),
+        "max_deflection_m": scn.limits.max_deflection_m,
+        "max_twist_rad": scn.limits.max_twist_rad,
+        "criterion": scn.failure.criterion,
+        "safety_factor": scn.failure.safety_factor,
+        "close_s": scn.simulation.close_s,
+        "ramp_s": scn.simulation.ramp_s,
+    }
+
+
+def save_plots(ts: dict, meta: dict, folder: str | Path) -> list[Path]:
+    """Write every figure as a PNG into ``folder``; return the paths."""
+    out = []
+    for name, make in FIGURES.items():
+        fig = make(ts, meta)
+        path = Path(folder) / name
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        out.append(path)
+    return out

@@ -1,0 +1,415 @@
+"""Off-screen rendering of a rollout (stage 6): frames, mp4 (H.264) and GIF videos, and snapshots.
+
+Headless by default: :mod:`yieldgrasp._gl` picks EGL, then OSMesa, unless ``MUJOCO_GL`` is set. Each frame shows
+the rod coloured by its local stress ratio (MuJoCo colours a flex as a whole, so the rod is drawn as one capsule
+per edge), each planned contact's force as an arrow scaled in newtons with its friction cone, a translucent
+plate at the deflection limit, the twist limits in the close-up, and a text overlay.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from yieldgrasp import _gl
+from yieldgrasp.exceptions import RenderError
+
+#: Arrow length per newton of contact force (m/N) in each camera.
+ARROW_SCALE_M_PER_N = {"side": 0.0008, "closeup": 0.00025}
+CAMERAS = ("side", "closeup")
+INSTALL_HINT = (
+    "install an off-screen OpenGL library: on Debian/Ubuntu 'apt-get install libegl1 libegl-mesa0' (EGL) or "
+    "'apt-get install libosmesa6' (OSMesa), or set MUJOCO_GL to a working backend"
+)
+
+
+def stress_colour(ratio: float) -> np.ndarray:
+    """RGBA for a stress ratio sigma_eq / S_y: blue (0) through green and yellow to red (>= 1)."""
+    r = float(np.clip(ratio, 0.0, 1.0))
+    stops = np.array([[0.15, 0.3, 0.95], [0.1, 0.8, 0.4], [0.95, 0.85, 0.1], [0.9, 0.1, 0.1]])
+    x = r * (len(stops) - 1)
+    i = min(int(x), len(stops) - 2)
+    rgb = stops[i] + (x - i) * (stops[i + 1] - stops[i])
+    return np.array([*rgb, 1.0])
+
+
+@dataclass(frozen=True)
+class FrameData:
+    """What one frame draws, besides the model state.
+
+    Attributes:
+        time_s: Simulation time (s).
+        load_fraction: Task wrench fraction s.
+        forces_world_n: Force each contact applies to the beam, world frame (N), shape (n, 3).
+        points_world_m: Where each contact sits, world frame (m), shape (n, 3).
+        normals_world: Inward contact normals, world frame, shape (n, 3).
+        friction: mu per contact, shape (n,).
+        deflection_m: Deflection of the grasp station (m).
+        twist_rad: Twist of the grasp station (rad).
+        worst: Text naming the worst check so far.
+    """
+
+    time_s: float
+    load_fraction: float
+    forces_world_n: np.ndarray
+    points_world_m: np.ndarray
+    normals_world: np.ndarray
+    friction: np.ndarray
+    deflection_m: float
+    twist_rad: float
+    worst: str
+
+
+def _import_mujoco():
+    if _gl.BACKEND is None:
+        raise RenderError(f"no off-screen OpenGL library loads (neither libEGL nor libOSMesa); {INSTALL_HINT}")
+    try:
+        import mujoco
+    except RuntimeError as exc:  # an invalid MUJOCO_GL value
+        raise RenderError(f"MuJoCo refused MUJOCO_GL={_gl.BACKEND!r}: {exc}; use egl or osmesa") from None
+    return mujoco
+
+
+class SceneRenderer:
+    """Owns a MuJoCo renderer for one model and draws yieldgrasp's overlays.
+
+    Args:
+        model: Compiled model (from ``scene.xml``).
+        width, height: Frame size in pixels.
+        shadows: Shadows cost about ten times the time on a CPU renderer; off by default.
+        limits: (deflection limit m, twist limit rad, station x m, yield strength Pa, E Pa, G Pa, radius m).
+
+    Raises:
+        RenderError: No GL context can be made.
+    """
+
+    def __init__(self, model, width: int = 640, height: int = 480, shadows: bool = False, limits: dict | None = None):
+        self.mujoco = mujoco = _import_mujoco()
+        self.model = model
+        model.vis.global_.offwidth = max(model.vis.global_.offwidth, width)
+        model.vis.global_.offheight = max(model.vis.global_.offheight, height)
+        try:
+            self.renderer = mujoco.Renderer(model, height=height, width=width)
+        except Exception as exc:  # the GL stack fails in many ways (ctypes, EGL, OSMesa)
+            raise RenderError(f"cannot create an off-screen GL context with MUJOCO_GL={_gl.BACKEND}: {exc}; {INSTALL_HINT}") from None
+        self.width, self.height = width, height
+        self.shadows = shadows
+        self.limits = limits or {}
+        self.option = mujoco.MjvOption()
+        self.option.flexgroup[:] = 0  # the rod is drawn per edge, coloured by stress
+        self.option.geomgroup[3] = 0  # collision geoms
+        self.option.sitegroup[4] = 0
+        self.flex_id = 0
+
+    def close(self) -> None:
+        """Free the GL context."""
+        self.renderer.close()
+
+    def _add(self, scene, gtype, size, pos, mat, rgba):
+        mujoco = self.mujoco
+        if scene.ngeom >= scene.maxgeom:
+            return None
+        g = scene.geoms[scene.ngeom]
+        mujoco.mjv_initGeom(g, gtype, np.asarray(size, float), np.asarray(pos, float), np.asarray(mat, float).ravel(), np.asarray(rgba, np.float32))
+        scene.ngeom += 1
+        return g
+
+    def _connector(self, scene, gtype, width, a, b, rgba):
+        mujoco = self.mujoco
+        g = self._add(scene, gtype, [0, 0, 0], [0, 0, 0], np.eye(3), rgba)
+        if g is not None:
+            mujoco.mjv_connector(g, gtype, width, np.asarray(a, float), np.asarray(b, float))
+
+    def _draw_rod(self, scene, data):
+        mujoco = self.mujoco
+        m = self.model
+        vadr, vnum = m.flex_vertadr[self.flex_id], m.flex_vertnum[self.flex_id]
+        verts = data.flexvert_xpos[vadr : vadr + vnum]
+        radius = float(m.flex_radius[self.flex_id])
+        lim = self.limits
+        e, gmod, sy = lim.get("youngs_modulus_pa"), lim.get("shear_modulus_pa"), lim.get("yield_strength_pa")
+        twist_rate = abs(lim.get("twist_rad", 0.0)) / max(lim.get("station_m", 1.0), 1e-9)
+        rest = np.asarray(lim.get("rest_points_m", np.linspace(0, 1, vnum)))
+        ratios = np.zeros(vnum)
+        for i in range(1, vnum - 1):
+            a, b = verts[i] - verts[i - 1], verts[i + 1] - verts[i]
+            c = np.dot(a, b) / (np.linalg.norm(a) * np.linalg.norm(b))
+            phi = math.acos(min(1.0, max(-1.0, c)))
+            kappa = 2 * math.tan(phi / 2) / (0.5 * (rest[i + 1] - rest[i - 1]))
+            if e and sy:
+                sigma = e * radius * kappa
+                tau = (gmod or 0.0) * radius * twist_rate
+                ratios[i] = math.sqrt(sigma**2 + 4 * tau**2) / sy
+        ratios[0] = ratios[1]
+        ratios[-1] = 0.0
+        for i in range(vnum - 1):
+            self._connector(scene, mujoco.mjtGeom.mjGEOM_CAPSULE, radius, verts[i], verts[i + 1],
+                            stress_colour(0.5 * (ratios[i] + ratios[i + 1])))
+
+    def _draw_contacts(self, scene, frame: FrameData, camera: str):
+        mujoco = self.mujoco
+        scale = ARROW_SCALE_M_PER_N[camera]
+        for f, p, n, mu in zip(frame.forces_world_n, frame.points_world_m, frame.normals_world, frame.friction):
+            if not np.all(np.isfinite(p)) or np.linalg.norm(f) < 1e-6:
+                continue
+            tail = p - f * scale
+            self._connector(scene, mujoco.mjtGeom.mjGEOM_ARROW, 0.0012 if camera == "closeup" else 0.002, tail, p,
+                            [1.0, 0.2, 0.8, 1.0])
+            if camera != "closeup":
+                continue
+            # Friction cone: generators at atan(mu) around the normal, half as long as the normal force's arrow.
+            length = 0.5 * max(float(np.dot(f, n)), 0.0) * scale
+            t1 = np.cross(n, [1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.cross(n, [0.0, 1.0, 0.0])
+            t1 /= np.linalg.norm(t1)
+            t2 = np.cross(n, t1)
+            half = math.atan(mu)
+            for k in range(8):
+                ang = 2 * math.pi * k / 8
+                d = math.cos(half) * n + math.sin(half) * (math.cos(ang) * t1 + math.sin(ang) * t2)
+                self._connector(scene, mujoco.mjtGeom.mjGEOM_LINE, 1.5, p, p - d * length / max(math.cos(half), 1e-6),
+                                [0.3, 1.0, 1.0, 0.6])
+
+    def _draw_limits(self, scene, data, camera: str):
+        mujoco = self.mujoco
+        lim = self.limits
+        if camera == "side" and "max_deflection_m" in lim:
+            x = lim["station_m"]
+            y = lim["max_deflection_m"]
+            self._add(scene, mujoco.mjtGeom.mjGEOM_BOX, [0.05, 0.04, 0.0008], [x, 0.0, -y], np.eye(3), [1.0, 0.3, 0.2, 0.45])
+        if camera == "closeup" and "max_twist_rad" in lim and "palm_body" in lim:
+            o = data.xpos[lim["palm_body"]]
+            R = data.xmat[lim["palm_body"]].reshape(3, 3)
+            r = 2.2 * lim.get("radius_m", 0.01)
+            for sgn in (-1.0, 1.0):
+                a = sgn * lim["max_twist_rad"]
+                d = R @ np.array([math.sin(a), -math.cos(a), 0.0])
+                self._connector(scene, mujoco.mjtGeom.mjGEOM_CAPSULE, 0.0004, o, o + r * d, [1.0, 0.3, 0.2, 0.7])
+
+    def render(self, data, camera: str, frame: FrameData | None = None) -> np.ndarray:
+        """Render one frame (height, width, 3) uint8 with the overlays."""
+        mujoco = self.mujoco
+        r = self.renderer
+        cam_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
+        if cam_id < 0:
+            cam_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, f"finger/{camera}")
+        if cam_id < 0:
+            raise RenderError(f"the model has no camera {camera!r}")
+        r.update_scene(data, camera=cam_id, scene_option=self.option)
+        scene = r.scene
+        scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = self.shadows
+        scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
+        scene.flags[mujoco.mjtRndFlag.mjRND_SKYBOX] = False
+        self._draw_rod(scene, data)
+        self._draw_limits(scene, data, camera)
+        if frame is not None:
+            self._draw_contacts(scene, frame, camera)
+        pixels = r.render()
+        if frame is not None:
+            pixels = overlay_text(pixels, [
+                f"t = {frame.time_s:5.2f} s   load {100 * frame.load_fraction:5.1f} %   [{camera}]",
+                f"deflection {frame.deflection_m * 100:6.2f} cm   twist {math.degrees(frame.twist_rad):6.3f} deg",
+                frame.worst,
+            ])
+        return pixels
+
+
+def overlay_text(pixels: np.ndarray, lines: list[str]) -> np.ndarray:
+    """Draw lines of text at the top left on a dark band (Pillow)."""
+    from PIL import Image, ImageDraw, ImageFont
+
+    img = Image.fromarray(pixels)
+    draw = ImageDraw.Draw(img, "RGBA")
+    size = max(10, img.height // 34)
+    try:
+        font = ImageFont.load_default(size=size)
+    except TypeError:  # Pillow < 10.1 has one bitmap size
+        font = ImageFont.load_default()
+    draw.rectangle([0, 0, img.width, (size + 4) * len(lines) + 6], fill=(0, 0, 0, 140))
+    for i, line in enumerate(lines):
+        draw.text((6, 4 + i * (size + 4)), line, fill=(255, 255, 255, 255), font=font)
+    return np.asarray(img)
+
+
+def frame_data(run: dict, index: int, data, model) -> FrameData:
+    """FrameData for sample ``index`` of a saved run (arrays from ``timeseries.npz``, plus ``rotations``)."""
+    ts = run["timeseries"]
+    palm = run["palm_body"]
+    R = data.xmat[palm].reshape(3, 3)
+    o = data.xpos[palm]
+    rot = run["rotations"]
+    f = ts["contact_force_n"][index]
+    pos = ts["contact_position_m"][index]
+    forces, points, normals = [], [], []
+    for i in range(f.shape[0]):
+        Rc = R @ rot[i]
+        forces.append(Rc @ f[i])
+        p = pos[i] if np.all(np.isfinite(pos[i])) else run["planned_points"][i]
+        points.append(o + R @ p)
+        normals.append(Rc[:, 0])
+    return FrameData(
+        time_s=float(ts["time_s"][index]),
+        load_fraction=float(ts["load_fraction"][index]),
+        forces_world_n=np.array(forces),
+        points_world_m=np.array(points),
+        normals_world=np.array(normals),
+        friction=run["friction"],
+        deflection_m=float(ts["tip_deflection_m"][index]),
+        twist_rad=float(ts["tip_twist_rad"][index]),
+        worst=worst_check_text(run, index),
+    )
+
+
+def worst_check_text(run: dict, index: int) -> str:
+    """The check closest to (or furthest past) its limit so far, as text."""
+    ts, lim = run["timeseries"], run["limits"]
+    upto = slice(0, index + 1)
+    f = ts["contact_force_n"][upto]
+    held = ts["load_fraction"][upto] > 0.999
+    cands = [  # (name, value, limit, badness: 1 at the limit)
+        ("friction ratio", float(np.max(ts["friction_ratio"][upto])), 1.0, None),
+        ("max force", float(np.max(np.linalg.norm(f, axis=-1))), lim["max_force_n"], None),
+        ("deflection", float(np.max(ts["tip_deflection_m"][upto])), lim["max_deflection_m"], None),
+        ("twist", float(np.max(np.abs(ts["tip_twist_rad"][upto]))), lim["max_twist_rad"], None),
+    ]
+    if held.any():
+        fmin = float(np.min(f[held][..., 0]))
+        cands.append(("min normal (hold)", fmin, lim["min_normal_force_n"], lim["min_normal_force_n"] / max(fmin, 1e-9)))
+    name, value, limit, _ = max(cands, key=lambda c: c[3] if c[3] is not None else (c[1] / c[2] if c[2] else 0.0))
+    bad = value < limit * (1 - 1e-3) if name.startswith("min normal") else value > limit * (1 + 1e-3)
+    flag = "OVER" if bad else "ok"
+    return f"worst: {name} {value:.4g} / {limit:.4g} {flag}"
+
+
+def load_run(run_dir: str | Path) -> dict:
+    """Everything rendering needs from a saved run folder (scene.xml, timeseries.npz, report.json)."""
+    import json
+
+    mujoco = _import_mujoco()
+    run_dir = Path(run_dir)
+    for name in ("scene.xml", "timeseries.npz", "report.json"):
+        if not (run_dir / name).exists():
+            raise RenderError(f"{run_dir} has no {name}: pass a folder written by 'yieldgrasp run'")
+    try:
+        model = mujoco.MjModel.from_xml_path(str(run_dir / "scene.xml"))
+    except ValueError as exc:
+        raise RenderError(f"cannot load {run_dir / 'scene.xml'}: {exc}") from None
+    with np.load(run_dir / "timeseries.npz") as z:
+        ts = {k: z[k] for k in z.files}
+    report = json.loads((run_dir / "report.json").read_text(encoding="utf-8"))
+    return run_from_parts(model, ts, report)
+
+
+def run_from_parts(model, ts: dict, report: dict) -> dict:
+    """Bundle a model, time series and report into what :func:`render_video` reads."""
+    mujoco = _import_mujoco()
+    grasp = report["grasp"]
+    lim = report["forces"]["limits"]
+    rot = [np.column_stack([c["normal"], c["tangent1"], c["tangent2"]]) for c in grasp["contacts"]]
+    palm = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "finger/palm")
+    meta = report.get("render", {})
+    return {
+        "model": model,
+        "timeseries": ts,
+        "palm_body": palm,
+        "rotations": rot,
+        "planned_points": [np.asarray(c["position_m"]) for c in grasp["contacts"]],
+        "friction": np.asarray(lim["friction_coefficient"], dtype=float),
+        "limits": {
+            "max_force_n": float(np.min(lim["max_force_n"])),
+            "min_normal_force_n": float(np.min(lim["min_normal_force_n"])),
+            "max_deflection_m": float(meta.get("max_deflection_m", 1.0)),
+            "max_twist_rad": float(meta.get("max_twist_rad", 1.0)),
+        },
+        "render_limits": meta,
+    }
+
+
+def render_frames(run: dict, camera: str, fps: float = 30.0, width: int = 640, height: int = 480,
+                  shadows: bool = False, frames: int | None = None, speed: float = 1.0):
+    """Yield rendered frames of a run for one camera, ``fps`` frames per simulated second / ``speed``.
+
+    Args:
+        run: From :func:`load_run` or :func:`run_from_parts`.
+        camera: ``side`` or ``closeup``.
+        fps: Frames per second of the video.
+        width, height: Pixels.
+        shadows: Render shadows.
+        frames: Exact number of frames to render (spread over the run); default from fps and speed.
+        speed: Simulated seconds per video second.
+    """
+    mujoco = _import_mujoco()
+    if camera not in CAMERAS:
+        raise RenderError(f"unknown camera {camera!r}: use one of {', '.join(CAMERAS)}")
+    ts = run["timeseries"]
+    t = ts["time_s"]
+    count = frames if frames is not None else max(2, int(round((t[-1] - t[0]) / speed * fps)) + 1)
+    times = np.linspace(t[0], t[-1], count)
+    idx = np.clip(np.searchsorted(t, times), 0, len(t) - 1)
+    model = run["model"]
+    data = mujoco.MjData(model)
+    meta = dict(run["render_limits"])
+    meta["palm_body"] = run["palm_body"]
+    sr = SceneRenderer(model, width, height, shadows, meta)
+    try:
+        for i in idx:
+            data.qpos[:] = ts["qpos"][i]
+            mujoco.mj_forward(model, data)
+            sr.limits["twist_rad"] = float(ts["tip_twist_rad"][i])
+            yield sr.render(data, camera, frame_data(run, int(i), data, model))
+    finally:
+        sr.close()
+
+
+def render_video(run: dict, path: str | Path, camera: str, fps: float = 30.0, width: int = 640, height: int = 480,
+                 shadows: bool = False, frames: int | None = None, speed: float = 1.0) -> dict:
+    """Write one camera's video (mp4 as H.264 through imageio-ffmpeg, or .gif) and return its statistics."""
+    import imageio.v2 as imageio
+
+    path = Path(path)
+    t0 = time.perf_counter()
+    count = 0
+    try:
+        if path.suffix == ".gif":
+            writer = imageio.get_writer(path, mode="I", duration=1.0 / fps, loop=0)
+        else:
+            writer = imageio.get_writer(path, fps=fps, codec="libx264", quality=7, macro_block_size=16,
+                                        ffmpeg_log_level="error", pixelformat="yuv420p")
+    except Exception as exc:  # imageio raises plain exceptions when ffmpeg is missing
+        raise RenderError(f"cannot open a video writer for {path}: {exc}; pip install imageio-ffmpeg") from None
+    try:
+        for frame in render_frames(run, camera, fps, width, height, shadows, frames, speed):
+            writer.append_data(frame)
+            count += 1
+    finally:
+        writer.close()
+    wall = time.perf_counter() - t0
+    return {"path": str(path), "camera": camera, "frames": count, "fps_written": fps, "wall_s": wall,
+            "render_fps": count / wall if wall > 0 else math.inf, "width": width, "height": height}
+
+
+def snapshot(run: dict, path: str | Path, index: int = -1, width: int = 960, height: int = 540) -> Path:
+    """Save a PNG of both cameras side by side at one sample (default: the last)."""
+    import imageio.v2 as imageio
+
+    mujoco = _import_mujoco()
+    ts = run["timeseries"]
+    i = index % len(ts["time_s"])
+    model = run["model"]
+    data = mujoco.MjData(model)
+    data.qpos[:] = ts["qpos"][i]
+    mujoco.mj_forward(model, data)
+    meta = dict(run["render_limits"])
+    meta["palm_body"] = run["palm_body"]
+    meta["twist_rad"] = float(ts["tip_twist_rad"][i])
+    sr = SceneRenderer(model, width // 2, height, False, meta)
+    try:
+        fd = frame_data(run, i, data, model)
+        img = np.concatenate([sr.render(data, cam, fd) for cam in CAMERAS], axis=1)
+    finally:
+        sr.close()
+    imageio.imwrite(path, img)
+    return Path(path)

@@ -1,0 +1,325 @@
+"""Reports (stage 7): the JSON report other tools read, a readable summary, and safe writing of run folders.
+
+JSON keys are stable: ``failure.*``, ``grasp.*``, ``forces.*`` (the analysis) and ``rollout.*``. A run folder is
+written into a temporary sibling and moved into place at the end, so a failed or interrupted run leaves no
+half-written report, and an existing folder is replaced only with ``force=True``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from yieldgrasp.exceptions import OutputError
+from yieldgrasp.plan import Plan
+
+
+def _clean(x: Any) -> Any:
+    """JSON-ready: arrays to lists, non-finite floats to strings."""
+    if isinstance(x, dict):
+        return {str(k): _clean(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_clean(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _clean(x.tolist())
+    if isinstance(x, (np.floating, float)):
+        v = float(x)
+        return v if math.isfinite(v) else ("inf" if v > 0 else "-inf" if v < 0 else "nan")
+    if isinstance(x, (np.integer,)):
+        return int(x)
+    if isinstance(x, np.bool_):
+        return bool(x)
+    return x
+
+
+def _solution_dict(sol, J) -> dict:
+    from yieldgrasp.forces import joint_torques
+
+    return {
+        "contact_forces": sol.contact_forces,
+        "stacked": sol.forces,
+        "free_vector": sol.free_vector,
+        "norm": sol.norm,
+        "joint_torques": joint_torques(J, sol.forces),
+        "margins": {k: v for k, v in sol.margins.items()},
+        "friction_ratio": sol.friction_ratio,
+        "active": list(sol.active),
+        "max_violation_n": sol.max_violation_n,
+        "solver": sol.solver,
+        "status": sol.status,
+        "solve_time_s": sol.solve_time_s,
+        "iterations": sol.iterations,
+        "certificate": sol.certificate,
+        "subspace": sol.problem.subspace,
+    }
+
+
+def analysis_report(plan: Plan) -> dict:
+    """The analysis part of the report (stages 1-3) as a JSON-ready dict."""
+    scn = plan.scenario
+    a = plan.assessment
+    of = plan.optimal_failure
+    g = plan.grasp
+    forces = _solution_dict(plan.forces, g.J)
+    qp = _solution_dict(plan.forces_qp, g.J)
+    internal = _solution_dict(plan.forces_internal, g.J) if plan.forces_internal is not None else None
+    report = {
+        "scenario": {"name": scn.name, "description": scn.description, "source": scn.source},
+        "failure": {
+            "wrench": plan.task_wrench,
+            "wrench_source": plan.wrench_source,
+            "safety_ratio": a.safety_ratio,
+            "required_ratio": a.required_ratio,
+            "fails": a.fails,
+            "within_limits": a.within_limits,
+            "criterion": a.criterion,
+            "root_moment_n_m": a.root_moment_n_m,
+            "torque_n_m": a.torque_n_m,
+            "bending_stress_pa": a.bending_stress_pa,
+            "shear_stress_pa": a.shear_stress_pa,
+            "equivalent_stress_pa": a.equivalent_stress_pa,
+            "deflection_m": a.deflection_m,
+            "twist_rad": a.twist_rad,
+            "deflection_margin_m": a.deflection_margin_m,
+            "twist_margin_rad": a.twist_margin_rad,
+            "norm_n": a.norm,
+            "optimal": None
+            if of is None
+            else {
+                "wrench": of.wrench,
+                "force_n": of.force_n,
+                "torque_n_m": of.torque_n_m,
+                "norm_n": of.norm,
+                "characteristic_length_m": of.characteristic_length_m,
+                "force_limit_n": of.force_limit_n,
+                "torque_limit_n_m": of.torque_limit_n_m,
+                "active": list(of.active),
+                "safety_ratio": of.assessment.safety_ratio,
+            },
+            "optimal_error": plan.optimal_failure_error,
+        },
+        "grasp": {
+            "G": g.G,
+            "J": g.J,
+            "K": g.K,
+            "A": g.A,
+            "B": g.B,
+            "passive": g.passive,
+            "grasp_rank": g.grasp_rank,
+            "internal_dim": g.internal_dim,
+            "active_internal_dim": g.active_internal_dim,
+            "passive_internal_dim": g.passive_internal_dim,
+            "active_singular_values": g.active_singular_values,
+            "rank_tolerance": g.rank_tolerance,
+            "contacts": [
+                {"name": c.name, "link": c.link, "position_m": c.position_m, "normal": c.normal,
+                 "tangent1": c.tangent1, "tangent2": c.tangent2}
+                for c in g.contacts
+            ],
+        },
+        "forces": {
+            **forces,
+            "qp": qp,
+            "qp_relative_difference": abs(plan.forces_qp.norm - plan.forces.norm) / plan.forces.norm,
+            "internal": internal,
+            "restriction_cost_n": plan.restriction_cost_n,
+            "closing": {"contact_forces": plan.closing.contact_forces, "joint_torques": plan.closing_torques_n_m},
+            "limits": {
+                "max_force_n": scn.contact_limits.max_force_n,
+                "min_normal_force_n": scn.contact_limits.min_normal_force_n,
+                "friction_coefficient": scn.contact_limits.friction_coefficient,
+                "friction_margin": scn.contact_limits.friction_margin,
+            },
+        },
+    }
+    return _clean(report)
+
+
+def rollout_report(result) -> dict:
+    """The rollout part of the report as a JSON-ready dict."""
+    ts = result.timeseries
+    hold_end = float(ts["time_s"][-1])
+    checks = [c.as_dict() for c in result.checks]
+    grasp_checks = {"contact_maintained", "min_normal_force", "friction_ratio", "slip_speed"}
+    return _clean({
+        "passed": result.passed,
+        "grasp_holds": all(c.passed for c in result.checks if c.name in grasp_checks),
+        "checks": checks,
+        "tip_deflection_m": result.tip_deflection_m,
+        "tip_twist_deg": math.degrees(result.tip_twist_rad),
+        "tip_twist_rad": result.tip_twist_rad,
+        "max_friction_ratio": result.max_friction_ratio,
+        "max_slip_speed_m_s": result.max_slip_speed_m_s,
+        "min_normal_force_n": result.min_normal_force_n,
+        "root_safety_ratio": result.root_safety_ratio,
+        "root_moment_n_m": float(ts["root_moment_n_m"][-1]),
+        "load_mode": result.load_mode,
+        "final_contact_forces": ts["contact_force_n"][-1],
+        "force_split": result.force_split,
+        "simulated_s": hold_end,
+        "steps": result.steps,
+        "wall_s": result.wall_s,
+        "real_time_factor": result.real_time_factor,
+        "max_edge_strain": float(np.max(ts["edge_strain_max"])),
+        "max_penetration_m": float(np.max(ts["penetration_max_m"])),
+        "servo_torque_n_m": ts["servo_torque_n_m"][-1],
+    })
+
+
+def _fmt_vec(v, digits=4) -> str:
+    return "[" + ", ".join(f"{x:.{digits}g}" for x in np.asarray(v, dtype=float).ravel()) + "]"
+
+
+def text_summary(plan: Plan) -> str:
+    """A readable summary of stages 1-3."""
+    a, sol, scn = plan.assessment, plan.forces, plan.scenario
+    lines = [
+        f"scenario   {scn.name}: {scn.description}",
+        f"wrench     w_d = {_fmt_vec(plan.task_wrench)} (N, N*m; {plan.wrench_source})",
+        f"beam       root moment {a.root_moment_n_m:.4g} N*m, torque {a.torque_n_m:.4g} N*m, "
+        f"sigma {a.bending_stress_pa / 1e6:.4g} MPa, tau {a.shear_stress_pa / 1e6:.4g} MPa",
+        f"           {a.criterion} sigma_eq {a.equivalent_stress_pa / 1e6:.4g} MPa, safety ratio S_y/sigma_eq = "
+        f"{a.safety_ratio:.4f} -> {'YIELDS' if a.fails else 'does not yield'} (needs <= {a.required_ratio:.4g})",
+        f"           deflection {a.deflection_m:.4g} m (limit {scn.limits.max_deflection_m:g}), twist "
+        f"{math.degrees(a.twist_rad):.4g} deg (limit {math.degrees(scn.limits.max_twist_rad):.4g}) -> "
+        f"{'within limits' if a.within_limits else 'LIMIT VIOLATED'}",
+    ]
+    of = plan.optimal_failure
+    if of is not None:
+        lines.append(
+            f"optimal    failure wrench {_fmt_vec(of.wrench)} (norm {of.norm:.4g} N, L_c = {of.characteristic_length_m:g} m; "
+            f"active: {', '.join(of.active)})"
+        )
+    else:
+        lines.append(f"optimal    none: {plan.optimal_failure_error}")
+    g = plan.grasp
+    lines.append(
+        f"grasp      {g.n_contacts} contacts, rank G = {g.grasp_rank}, internal g = {g.internal_dim}, active e = "
+        f"{g.active_internal_dim}, passive {g.passive_internal_dim}"
+    )
+    lines.append(f"forces     {sol.solver} {sol.status} in {sol.solve_time_s * 1e3:.3g} ms, ||f|| = {sol.norm:.6g} N, "
+                 f"duality gap {sol.certificate.get('duality_gap', float('nan')):.2e}")
+    lines.append("           contact   f_n        f_t1       f_t2       |f|      friction  margins (max, min_n, fric) N")
+    for i, c in enumerate(g.contacts):
+        f = sol.contact_forces[i]
+        lines.append(
+            f"           {c.name:8s} {f[0]:9.4f} {f[1]:10.4f} {f[2]:10.4f} {np.linalg.norm(f):8.3f}  {sol.friction_ratio[i]:8.4f}"
+            f"  {sol.margins['max_force'][i]:7.3f} {sol.margins['min_normal'][i]:7.3f} {sol.margins['friction'][i]:7.3f}"
+        )
+    lines.append(f"           active: {', '.join(sol.active) or 'none'}")
+    lines.append(f"torques    tau = J^T f = {_fmt_vec(plan.torques_n_m)} N*m (positive closes)")
+    qp = plan.forces_qp
+    lines.append(f"qp check   {qp.solver} ||f|| = {qp.norm:.6g} N (relative difference "
+                 f"{abs(qp.norm - sol.norm) / sol.norm:.1e})")
+    if plan.forces_internal is not None:
+        lines.append(
+            f"null(G)    over all internal forces ||f|| = {plan.forces_internal.norm:.6g} N: restricting to the "
+            f"controllable ones costs {plan.restriction_cost_n:.4g} N"
+        )
+    return "\n".join(lines)
+
+
+def checks_table(rollout: dict) -> str:
+    """The rollout checks as a text table."""
+    lines = [f"{'check':20s} {'value':>12s} {'limit':>12s} {'unit':14s} result"]
+    for c in rollout["checks"]:
+        lines.append(
+            f"{c['name']:20s} {c['value']:12.5g} {c['limit']:12.5g} {c['unit']:14s} {'pass' if c['passed'] else 'FAIL'}"
+        )
+    lines.append(
+        f"rollout {'PASSED' if rollout['passed'] else 'FAILED'}; grasp {'holds' if rollout['grasp_holds'] else 'does not hold'}"
+    )
+    return "\n".join(lines)
+
+
+def markdown_report(plan: Plan, analysis: dict, rollout: dict | None, figures: list[str]) -> str:
+    """The human summary ``report.md``."""
+    parts = [f"# yieldgrasp run: {plan.scenario.name}", "", plan.scenario.description, "", "## Plan", "", "```",
+             text_summary(plan), "```", ""]
+    if rollout is not None:
+        parts += ["## MuJoCo rollout", "",
+                  f"Load mode {rollout['load_mode']}; {rollout['simulated_s']:.2f} s simulated in {rollout['wall_s']:.2f} s "
+                  f"({rollout['steps']} steps). Verdict: **{'passed' if rollout['passed'] else 'failed'}**; the grasp "
+                  f"{'holds' if rollout['grasp_holds'] else 'does not hold'} (contact, normal force, friction, slip).",
+                  "", "| check | value | limit | unit | result |", "|---|---|---|---|---|"]
+        for c in rollout["checks"]:
+            parts.append(f"| {c['name']} | {c['value']:.5g} | {c['limit']:.5g} | {c['unit']} | "
+                         f"{'pass' if c['passed'] else '**FAIL**'} |")
+        split = rollout["force_split"]
+        parts += ["", f"Simulated minus planned contact forces at the end: {100 * split['passive_relative']:.1f} % of "
+                  f"||f_plan|| in the passive internal subspace (which the joints cannot control), "
+                  f"{100 * split['rest_relative']:.1f} % elsewhere.", ""]
+        for c in rollout["checks"]:
+            parts.append(f"- **{c['name']}**: {c['detail']}.")
+        parts.append("")
+    for fig in figures:
+        parts += [f"![{Path(fig).stem}]({Path(fig).name})", ""]
+    return "\n".join(parts)
+
+
+class RunFolder:
+    """Writes a run folder atomically: into a temporary sibling, moved into place by :meth:`commit`.
+
+    Args:
+        out_dir: The final folder.
+        force: Replace an existing folder.
+
+    Raises:
+        OutputError: The folder exists and ``force`` is false, or its parent cannot be written.
+    """
+
+    def __init__(self, out_dir: str | Path, force: bool = False):
+        self.final = Path(out_dir)
+        if self.final.exists() and not force:
+            raise OutputError(f"{self.final} exists; choose another --out or pass --force to replace it")
+        if self.final.exists() and not self.final.is_dir():
+            raise OutputError(f"{self.final} exists and is not a folder")
+        parent = self.final.resolve().parent
+        try:
+            parent.mkdir(parents=True, exist_ok=True)
+            self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.final.name}.", dir=parent))
+        except OSError as exc:
+            raise OutputError(f"cannot write into {parent}: {exc}") from None
+
+    def path(self, name: str) -> Path:
+        """Path of a file inside the (temporary) folder."""
+        return self.tmp / name
+
+    def write_text(self, name: str, text: str) -> Path:
+        """Write a text file."""
+        p = self.path(name)
+        p.write_text(text, encoding="utf-8")
+        return p
+
+    def write_json(self, name: str, data: dict) -> Path:
+        """Write a JSON file."""
+        return self.write_text(name, json.dumps(_clean(data), indent=2, sort_keys=True) + "\n")
+
+    def commit(self) -> Path:
+        """Move the finished folder into place (replacing an old one)."""
+        old = None
+        if self.final.exists():
+            old = self.final.with_name(f".{self.final.name}.old")
+            if old.exists():
+                shutil.rmtree(old)
+            os.replace(self.final, old)
+        os.replace(self.tmp, self.final)
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+        return self.final
+
+    def abort(self) -> None:
+        """Remove the temporary folder."""
+        shutil.rmtree(self.tmp, ignore_errors=True)
+
+
+def dumps(data: dict) -> str:
+    """Stable JSON text."""
+    return json.dumps(_clean(data), indent=2, sort_keys=True)
