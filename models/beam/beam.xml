@@ -4,10 +4,12 @@
      edge centred on the grasp station (x = 0.4): both ends then converge at second order (docs/beam-model.md).
      yieldgrasp.model rebuilds this element from the scenario (MjSpec cannot create a flexcomp). -->
 <mujoco model="yieldgrasp beam">
+  <!-- Only the discrete integrator integrates flex elasticity implicitly (XMLreference: option/integrator). -->
+  <option timestep="0.001" integrator="discrete" solver="Newton" tolerance="1e-10"/>
   <worldbody>
     <body name="clamp">
-      <geom name="clamp" type="box" size="0.02 0.03 0.03" pos="-0.02 0 0" rgba="0.25 0.25 0.28 1" contype="0" conaffinity="0"/>
-      <flexcomp name="beam" type="direct" dim="1" radius="0.011" mass="0.1445" rgba="0.92 0.92 0.85 1"
+      <geom name="clamp" type="box" size="0.02 0.0275 0.0275" pos="-0.02 0 0" rgba="0.25 0.25 0.28 1" contype="0" conaffinity="0"/>
+      <flexcomp name="beam" type="direct" dim="1" radius="0.011" mass="0.148061691" rgba="0.92 0.92 0.85 1"
           point="-0.005 0 0 0.005 0 0 0.015 0 0 0.025 0 0 0.035 0 0 0.045 0 0
           0.055 0 0 0.065 0 0 0.075 0 0 0.085 0 0 0.095 0 0 0.105 0 0
           0.115 0 0 0.125 0 0 0.135 0 0 0.145 0 0 0.155 0 0 0.165 0 0

@@ -7,7 +7,7 @@
 
   <default>
     <default class="finger">
-      <joint type="hinge" axis="0 0 -1" damping="0.002" armature="1e-5"/>
+      <joint type="hinge" axis="0 0 -1" damping="0.002" armature="1e-4"/>
       <motor ctrlrange="-10 10" gear="1"/>
       <default class="visual">
         <geom type="box" contype="0" conaffinity="0" group="2" density="0" material="link"/>
@@ -29,9 +29,12 @@
       <freejoint name="palm"/>
       <inertial pos="0 0 0" mass="0.2" diaginertia="2e-4 2e-4 2e-4"/>
       <site name="grasp" pos="0 0 0" size="0.002" rgba="1 0 0 1" group="4"/>
+      <camera name="closeup" pos="0 0 0.13068" xyaxes="1 0 0 0 1 0" fovy="40"/>
       <geom name="palm" class="visual" material="palm" size="0.006 0.006 0.005" pos="-0.017 -0.017 0"/>
       <body name="link1" pos="-0.011 -0.011 0" quat="0.7071067811865476 0 0 0.7071067811865476" gravcomp="1">
-        <joint name="joint1"/>
+        <!-- Joint 1 moves all three contacts rigidly, so the contacts do not hold its angle: a spring about the
+             grasp angle holds this neutral mode (yieldgrasp.model.servo_joints). -->
+        <joint name="joint1" stiffness="5" springref="0" damping="0.25"/>
         <geom name="link1_visual" class="visual" size="0.011 0.002 0.005" pos="0.011 0.002 0"/>
         <geom name="link1" class="collision" size="0.011 0.002 0.005" pos="0.011 0.002 0"/>
         <site name="contact1" pos="0.011 0 0" size="0.001" group="4"/>

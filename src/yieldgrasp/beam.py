@@ -100,7 +100,9 @@ class Section:
             return self.torsion_constant_m4 / self.radius_m
         a, b = max(self.width_m, self.height_m), min(self.width_m, self.height_m)
         n = np.arange(1, 200, 2, dtype=float)
-        factor = 1.0 - 8.0 / math.pi**2 * np.sum(1.0 / (n**2 * np.cosh(n * math.pi * a / (2.0 * b))))
+        x = n * math.pi * a / (2.0 * b)
+        sech = 2.0 * np.exp(-x) / (1.0 + np.exp(-2.0 * x))  # 1 / cosh without overflow
+        factor = 1.0 - 8.0 / math.pi**2 * np.sum(sech / n**2)
         return self.torsion_constant_m4 / (b * factor)
 
     @property

@@ -310,14 +310,31 @@ def _kkt_certificate(form: ConicForm, x: np.ndarray, z: np.ndarray, s: np.ndarra
     }
 
 
-def _conflicting_constraints(form: ConicForm, z: np.ndarray, names: tuple[str, ...]) -> list[str]:
-    """Constraint blocks that carry weight in a Farkas certificate of infeasibility."""
-    zmax = float(np.max(np.abs(z))) if z.size else 0.0
-    out = []
-    for kind, i, r0, nr in form.blocks:
-        if zmax > 0 and np.linalg.norm(z[r0 : r0 + nr]) > 1e-6 * zmax:
-            out.append(f"{kind}:{names[i]}")
-    return out
+def _subset_feasible(form: ConicForm, keep: list[int]) -> bool:
+    """Feasibility of the constraint blocks ``keep`` of a conic form (objective dropped)."""
+    rows = np.concatenate([np.arange(form.blocks[k][2], form.blocks[k][2] + form.blocks[k][3]) for k in keep]) if keep else np.zeros(0, int)
+    if rows.size == 0:
+        return True
+    k = form.P.shape[0]
+    res = clarabel.DefaultSolver(
+        sp.csc_matrix((k, k)), np.zeros(k), sp.csc_matrix(form.A[rows]), form.b[rows],
+        [form.cones[i] for i in keep], _clarabel_settings(1e-8),
+    ).solve()
+    return str(res.status) in ("Solved", "AlmostSolved")
+
+
+def irreducible_conflict(form: ConicForm, names: tuple[str, ...]) -> list[str]:
+    """An irreducible infeasible subset of the constraints (deletion filter), as ``kind:contact`` names.
+
+    Each constraint block is dropped in turn and left out if the rest is still infeasible; what remains is
+    infeasible, and feasible without any one of its members: those are the constraints that conflict.
+    """
+    keep = list(range(len(form.blocks)))
+    for b in list(keep):
+        trial = [k for k in keep if k != b]
+        if not _subset_feasible(form, trial):
+            keep = trial
+    return [f"{form.blocks[k][0]}:{names[form.blocks[k][1]]}" for k in keep]
 
 
 def solve_force_problem(problem: ForceProblem, solver: str = "clarabel", diagnose: bool = True, **options) -> ForceSolution:
@@ -407,7 +424,7 @@ def _solve_osqp(problem: ForceProblem, diagnose: bool, facets: int = 8, refineme
     for _ in range(refinements + 1):
         P, q, G_in, h = qp_form(problem, facets, offsets)
         qp = Problem(sp.csc_matrix(P), q, sp.csc_matrix(G_in), h)
-        sol = solve_problem(qp, solver="osqp", eps_abs=1e-10, eps_rel=1e-10, max_iter=200000, polish=True, verbose=False)
+        sol = solve_problem(qp, solver="osqp", eps_abs=1e-10, eps_rel=1e-10, max_iter=200000, polishing=True, verbose=False, raise_error=False)
         info = sol.extras.get("info") if sol.extras else None
         status = str(getattr(info, "status", "solved" if sol.found else "failed"))
         iters += int(getattr(info, "iter", 0) or 0)
@@ -514,7 +531,8 @@ def max_wrench_scale(problem: ForceProblem) -> float | None:
 
 
 def _infeasible(problem: ForceProblem, form: ConicForm, z: np.ndarray, diagnose: bool) -> InfeasibleError:
-    conflicting = _conflicting_constraints(form, z, problem.contact_names)
+    del z  # Clarabel's Farkas certificate is dense here; the deletion filter names a minimal conflict
+    conflicting = irreducible_conflict(form, problem.contact_names)
     mu_min = fmin_max = scale = None
     hints = []
     if diagnose:

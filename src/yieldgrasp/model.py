@@ -133,14 +133,14 @@ def _edit_finger(spec: mujoco.MjSpec, scenario: Scenario, servo: np.ndarray, tor
         spec.geom(f"link{k}").solimp = list(CONTACT_SOLIMP)
         joint = spec.joint(f"joint{k}")
         joint.armature = 1e-4
-        if servo[k - 1]:
-            joint.stiffness = [SERVO_STIFFNESS_N_M_RAD, 0.0, 0.0]
-            joint.springref = float(finger.joint_angles_rad[k - 1])
-            joint.damping = [0.05 * SERVO_STIFFNESS_N_M_RAD, 0.0, 0.0]
+        servo_k = SERVO_STIFFNESS_N_M_RAD if servo[k - 1] else 0.0
+        joint.stiffness = [servo_k, 0.0, 0.0]
+        joint.springref = float(finger.joint_angles_rad[k - 1])
+        joint.damping = [0.05 * servo_k if servo_k else 0.002, 0.0, 0.0]
         spec.actuator(f"joint{k}").ctrlrange = [-torque_limit, torque_limit]
     # The close-up camera rides on the hand base, beyond the beam's end, looking back along the axis.
     reach = 2.2 * max(sum(finger.link_lengths_m) / 2, scenario.beam.section.characteristic_radius_m)
-    palm.add_camera(name="closeup", pos=[0.0, 0.0, 1.8 * reach], xyaxes=[1, 0, 0, 0, 1, 0], fovy=40)
+    spec.camera("closeup").pos = [0.0, 0.0, 1.8 * reach]
     for k, d in zip(scenario.contact_links, scenario.contact_distances_m):
         spec.site(f"contact{k + 1}").pos = [d, 0.0, 0.0]
 
@@ -295,3 +295,76 @@ def rod_stiffness(model: mujoco.MjModel, rest_points_m: np.ndarray, flex_id: int
     prev, mid, nxt = (block[:, k].astype(int) for k in range(3))
     voronoi = 0.5 * (np.abs(x[mid] - x[prev]) + np.abs(x[nxt] - x[mid]))
     return 2.0 * block[:, 4] * voronoi, 2.0 * block[:, 8] * voronoi
+
+
+def build_beam(scenario: Scenario) -> SceneModel:
+    """The rod alone, with the scene's options: for checking it against beam theory.
+
+    The returned :class:`SceneModel` has no hand: ``palm_body`` is -1 and the finger arrays are empty.
+    """
+    spec = mujoco.MjSpec.from_string(beam_mjcf(scenario))
+    _add_world(spec, scenario)
+    model = spec.compile()
+    n = scenario.simulation.vertices
+    flex_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_FLEX, "beam")
+    vadr = model.flex_vertadr[flex_id]
+    return SceneModel(
+        model=model,
+        xml=spec.to_xml(),
+        palm_body=-1,
+        link_geoms=np.zeros(0, dtype=int),
+        joint_qpos=np.zeros(0, dtype=int),
+        joint_dof=np.zeros(0, dtype=int),
+        servo=np.zeros(0, dtype=bool),
+        twist_qpos=int(model.jnt_qposadr[model.joint("beam_twist").id]),
+        flex_id=flex_id,
+        vertex_bodies=model.flex_vertbodyid[vadr : vadr + n].copy(),
+        rest_points_m=rod_points_m(scenario.beam.length_m, n),
+        key_closed=-1,
+    )
+
+
+def load_beam_end(scene: SceneModel, steps: int, force_n: float = 0.0, torque_n_m: float = 0.0,
+                  load: str = "dead") -> dict:
+    """Load the rod's end with a transverse force (world -z) and a torque about its axis, ramped, then settle.
+
+    The force is split between the two vertices of the last edge, so its resultant acts at the edge's centre, the
+    beam's end; a follower force stays normal to that edge. The torque drives the last twist joint.
+
+    Returns:
+        ``deflection_m`` (transverse, of the last edge's centre), ``axial_m`` (its axial coordinate),
+        ``twist_rad``, ``edge_strain_max``, ``warnings`` (MuJoCo warning counts).
+    """
+    m = scene.model
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    b1, b2 = scene.vertex_bodies[-2], scene.vertex_bodies[-1]
+    dof = m.jnt_dofadr[m.joint("beam_twist").id]
+    ramp = max(1, steps // 2)
+    for k in range(steps):
+        s = min(1.0, (k + 1) / ramp)
+        v = d.flexvert_xpos
+        tangent = v[-1] - v[-2]
+        tangent /= np.linalg.norm(tangent)
+        if load == "follower":
+            normal = np.array([0.0, 0.0, -1.0]) - tangent * (-tangent[2])
+            normal /= np.linalg.norm(normal)
+        else:
+            normal = np.array([0.0, 0.0, -1.0])
+        d.xfrc_applied[:] = 0.0
+        d.qfrc_applied[:] = 0.0
+        d.xfrc_applied[b1, :3] = 0.5 * s * force_n * normal
+        d.xfrc_applied[b2, :3] = 0.5 * s * force_n * normal
+        d.qfrc_applied[dof] = s * torque_n_m
+        mujoco.mj_step(m, d)
+    v = d.flexvert_xpos
+    end = 0.5 * (v[-1] + v[-2])
+    rest = scene.rest_points_m
+    lengths = np.linalg.norm(np.diff(v, axis=0), axis=1)
+    return {
+        "deflection_m": float(np.hypot(end[1], end[2])),
+        "axial_m": float(end[0]),
+        "twist_rad": float(d.qpos[scene.twist_qpos]),
+        "edge_strain_max": float(np.max(np.abs(lengths / np.diff(rest) - 1.0))),
+        "warnings": [int(w.number) for w in d.warning],
+    }

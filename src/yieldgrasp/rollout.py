@@ -3,7 +3,7 @@
 Phases: *close* (the joint torques ramp to the closing grasp, no task wrench), *ramp* (task wrench and joint
 torques ramp together to the plan, ``tau = (1 - s) tau_close + s tau_plan`` with the wrench ``s w_d``, which keeps
 every intermediate grasp a convex combination of two feasible ones), *hold* (the full plan until static). The
-hand base is wrench-controlled: it receives ``-s w_d`` at the grasp point (the beam axis at the grasp station),
+hand base is wrench-controlled: it receives ``-s w_d`` at the beam's axis at the grasp station,
 in a frame that follows the beam (``follower``) or stays fixed (``dead``), and otherwise goes wherever the beam
 takes it. Nothing here is tuned to make a check pass: the torques are stage 3's ``J^T f``.
 """
@@ -172,7 +172,8 @@ def run_rollout(
 
     Returns:
         The result. Time series keys: ``time_s``, ``load_fraction``, ``contact_force_n`` (T, n, 3, planned
-        contact frames), ``planned_force_n`` (T, n, 3), ``contact_count`` (T, n), ``contact_position_m``
+        contact frames), ``planned_force_n`` (T, n, 3), ``contact_wrench_n`` (T, 6: the contacts' wrench on the beam about its axis at
+        the grasp, load frame), ``contact_count`` (T, n), ``contact_position_m``
         (T, n, 3, object frame), ``slip_speed_m_s`` (T, n), ``friction_ratio`` (T, n), ``tip_position_m``
         (T, 3), ``tip_deflection_m``, ``tip_twist_rad``, ``root_moment_n_m``, ``root_bending_stress_pa``,
         ``root_shear_stress_pa``, ``root_equivalent_stress_pa``, ``root_stress_ratio`` (sigma_eq / S_y),
@@ -223,7 +224,7 @@ def run_rollout(
     geom_link = {int(g): k for k, g in enumerate(scene.link_geoms)}
 
     rec: dict[str, list] = {k: [] for k in (
-        "time_s", "load_fraction", "contact_force_n", "planned_force_n", "contact_count", "contact_position_m",
+        "time_s", "load_fraction", "contact_force_n", "planned_force_n", "contact_count", "contact_position_m", "contact_wrench_n",
         "slip_speed_m_s", "tip_position_m", "tip_deflection_m", "tip_twist_rad", "root_moment_n_m",
         "edge_strain_max", "penetration_max_m", "joint_angle_rad", "joint_torque_n_m", "servo_torque_n_m", "qpos",
     )}
@@ -236,9 +237,10 @@ def run_rollout(
         d.ctrl[:] = a * ((1.0 - s) * tau_close + s * tau_plan)
         d.qfrc_applied[:] = 0.0
         R_load = _load_frame(d, scene, station_edge, sim.load_mode)
+        # The wrench acts at the beam's axis at the grasp (the centre of the station edge), carried by the palm.
+        axis_point = 0.5 * (d.flexvert_xpos[station_edge] + d.flexvert_xpos[station_edge + 1])
         mujoco.mj_applyFT(
-            m, d, R_load @ (-s * wrench[:3]), R_load @ (-s * wrench[3:]), d.xpos[scene.palm_body],
-            scene.palm_body, d.qfrc_applied,
+            m, d, R_load @ (-s * wrench[:3]), R_load @ (-s * wrench[3:]), axis_point, scene.palm_body, d.qfrc_applied,
         )
         if step % every == 0 or step == steps:
             R_obj = d.xmat[scene.palm_body].reshape(3, 3)
@@ -248,6 +250,8 @@ def run_rollout(
             count = np.zeros(3, dtype=int)
             slip = np.zeros(3)
             pen = 0.0
+            wrench_on_beam = np.zeros(6)
+            axis_point = 0.5 * (d.flexvert_xpos[station_edge] + d.flexvert_xpos[station_edge + 1])
             for i in range(d.ncon):
                 con = d.contact[i]
                 g1, g2 = int(con.geom[0]), int(con.geom[1])
@@ -261,6 +265,8 @@ def run_rollout(
                 frame = con.frame.reshape(3, 3)
                 f_world = sign * frame.T @ f6[:3]
                 f_link[k] += R_obj.T @ f_world
+                wrench_on_beam[:3] += R_load.T @ f_world
+                wrench_on_beam[3:] += R_load.T @ np.cross(con.pos - axis_point, f_world)
                 pos_link[k] += f6[0] * (R_obj.T @ (con.pos - origin))
                 count[k] += 1
                 adr = con.efc_address
@@ -301,6 +307,7 @@ def run_rollout(
             rec["planned_force_n"].append(a * ((1 - s) * f_close + s * f_plan))
             rec["contact_count"].append(count[link_of_contact])
             rec["contact_position_m"].append(pc)
+            rec["contact_wrench_n"].append(wrench_on_beam)
             rec["slip_speed_m_s"].append(slip[link_of_contact])
             rec["tip_position_m"].append(tip.copy())
             rec["tip_deflection_m"].append(float(np.linalg.norm(disp[1:])))

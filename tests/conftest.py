@@ -1,0 +1,25 @@
+import dataclasses
+
+import numpy as np
+import pytest
+
+from yieldgrasp import load_scenario, make_plan
+
+
+@pytest.fixture(scope="session")
+def paper():
+    return load_scenario("paper")
+
+
+@pytest.fixture(scope="session")
+def paper_plan(paper):
+    return make_plan(paper)
+
+
+def with_sim(scenario, **changes):
+    return dataclasses.replace(scenario, simulation=dataclasses.replace(scenario.simulation, **changes))
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(12345)

@@ -1,0 +1,203 @@
+"""Grasp force optimization: the certified global optimum, QP agreement, margins, infeasibility."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from yieldgrasp.exceptions import InfeasibleError, SolverError
+from yieldgrasp.forces import (
+    ContactLimits,
+    _polygon,
+    build_force_problem,
+    closing_force_problem,
+    conic_form,
+    constraint_margins,
+    joint_torques,
+    max_min_normal_force,
+    max_wrench_scale,
+    min_friction_coefficient,
+    solve_force_problem,
+)
+from yieldgrasp.paper import PRINTED_F
+
+WD = np.array([0, 100, 0, 0, 0, 0.8])
+
+
+def _problem(plan, **limits):
+    lim = replace(plan.scenario.contact_limits, **{k: np.full(3, v) if k != "friction_margin" else v for k, v in limits.items()})
+    return build_force_problem(plan.grasp, WD, lim)
+
+
+def test_paper_optimum_and_certificate(paper_plan):
+    sol = paper_plan.forces
+    assert sol.status == "Solved"
+    assert sol.norm == pytest.approx(91.857899, abs=1e-5)
+    cert = sol.certificate
+    scale = abs(cert["primal_objective"])
+    assert cert["duality_gap"] / scale < 1e-8
+    assert cert["primal_residual"] < 1e-8 and cert["dual_residual"] < 1e-8
+    assert cert["complementarity"] / scale < 1e-8
+    assert sol.max_violation_n < 1e-7
+    assert set(sol.active) == {"min_normal:c1", "friction:c3"}
+    # G f = -w
+    assert np.allclose(paper_plan.grasp.G @ sol.forces, -WD, atol=1e-9)
+
+
+def test_optimum_beats_every_feasible_grid_point(paper_plan):
+    """Brute force over the free vector: no feasible point on a fine grid has a smaller ||f||."""
+    p = build_force_problem(paper_plan.grasp, WD, paper_plan.scenario.contact_limits)
+    v_opt = paper_plan.forces.free_vector
+    axes = [np.linspace(v - 60, v + 60, 601) for v in v_opt]
+    V = np.stack(np.meshgrid(*axes), -1).reshape(-1, 2)
+    F = p.particular[None, :] + V @ p.basis.T
+    fc = F.reshape(len(V), 3, 3)
+    ok = (
+        (np.linalg.norm(fc, axis=2) <= 100 + 1e-9).all(1)
+        & (fc[:, :, 0] >= 20 - 1e-9).all(1)
+        & (np.hypot(fc[:, :, 1], fc[:, :, 2]) <= fc[:, :, 0] + 1e-9).all(1)
+    )
+    best = np.linalg.norm(F[ok], axis=1).min()
+    assert paper_plan.forces.norm <= best + 1e-9
+    assert best - paper_plan.forces.norm < 0.05  # grid step 0.2 N
+
+
+def test_kkt_stationarity_from_duals(paper_plan):
+    """An independent check: P v + q + A^T z = 0 with z in the dual cones."""
+    import clarabel
+    import scipy.sparse as sp
+
+    p = build_force_problem(paper_plan.grasp, WD, paper_plan.scenario.contact_limits)
+    form = conic_form(p)
+    res = clarabel.DefaultSolver(sp.triu(sp.csc_matrix(form.P)).tocsc(), form.q, sp.csc_matrix(form.A), form.b,
+                                 form.cones, clarabel.DefaultSettings()).solve()
+    x, z = np.array(res.x), np.array(res.z)
+    assert np.linalg.norm(form.P @ x + form.q + form.A.T @ z) < 1e-7
+    for kind, _i, r0, nr in form.blocks:
+        zb = z[r0 : r0 + nr]
+        if kind == "min_normal":
+            assert zb[0] >= -1e-9
+        else:  # second-order cones are self-dual
+            assert zb[0] >= np.linalg.norm(zb[1:]) - 1e-7
+
+
+def test_qp_agrees_with_exact(paper_plan):
+    qp, ex = paper_plan.forces_qp, paper_plan.forces
+    assert abs(qp.norm - ex.norm) / ex.norm < 1e-6
+    assert np.allclose(qp.forces, ex.forces, atol=1e-4 * ex.norm)
+    assert qp.max_violation_n <= 1e-6
+
+
+def test_inscribed_polygon_never_leaves_the_cone(rng):
+    for facets in (3, 4, 8, 16):
+        normals, mu_in = _polygon(facets, 0.7, rng.uniform(0, 6.3))
+        ft = rng.uniform(-2, 2, size=(20000, 2))
+        inside = (ft @ normals.T <= mu_in).all(axis=1)
+        assert inside.any()
+        assert np.all(np.linalg.norm(ft[inside], axis=1) <= 0.7 + 1e-12)
+
+
+def test_qp_is_feasible_off_axis(paper_plan, rng):
+    """With an axial task force the tangential forces leave the polygon's vertices: still inside the cone."""
+    w = np.array([0, 90, 12, 0, 0, 0.6])
+    p = build_force_problem(paper_plan.grasp, w, paper_plan.scenario.contact_limits)
+    qp = solve_force_problem(p, "osqp")
+    ex = solve_force_problem(p, "clarabel")
+    assert qp.max_violation_n <= 1e-6
+    assert qp.norm >= ex.norm - 1e-6 and qp.norm <= ex.norm * 1.01
+
+
+def test_joint_torques_virtual_work(paper_plan, rng):
+    J, f = paper_plan.grasp.J, paper_plan.forces.forces
+    tau = joint_torques(J, f)
+    assert np.allclose(tau, [1.9, 2.12, 0.58444444], atol=1e-6)
+    for _ in range(5):
+        dq = rng.normal(size=3)
+        assert tau @ dq == pytest.approx(f @ (J @ dq))
+
+
+def test_margins_and_friction_margin(paper_plan):
+    p = _problem(paper_plan, friction_margin=0.1)
+    sol = solve_force_problem(p)
+    assert np.all(sol.friction_ratio <= 0.9 + 1e-7)
+    m = constraint_margins(sol.forces, p.limits)
+    assert np.all(np.concatenate(list(m.values())) >= -1e-7)
+
+
+def test_paper_ga_solution_is_feasible_but_not_optimal(paper_plan):
+    m = constraint_margins(PRINTED_F, paper_plan.scenario.contact_limits)
+    assert min(np.min(v) for v in m.values()) >= -1e-3
+    assert np.linalg.norm(PRINTED_F) > paper_plan.forces.norm + 0.1
+
+
+def test_internal_subspace_is_no_worse(paper_plan):
+    assert paper_plan.forces_internal.norm <= paper_plan.forces.norm + 1e-9
+    assert paper_plan.restriction_cost_n == pytest.approx(1.515, abs=1e-3)
+
+
+def test_infeasible_friction_names_conflict_and_fixes(paper_plan):
+    p = _problem(paper_plan, friction_coefficient=0.5)
+    with pytest.raises(InfeasibleError) as ei:
+        solve_force_problem(p)
+    err = ei.value
+    assert err.conflicting and any(c.startswith("friction") for c in err.conflicting)
+    mu = err.min_friction_coefficient
+    assert 0.5 < mu < 1.0
+    ok = replace(p, limits=replace(p.limits, friction_coefficient=np.full(3, mu * (1 + 1e-4))))
+    solve_force_problem(ok)
+    bad = replace(p, limits=replace(p.limits, friction_coefficient=np.full(3, mu * (1 - 1e-3))))
+    with pytest.raises(InfeasibleError):
+        solve_force_problem(bad, diagnose=False)
+    assert "friction coefficient of at least" in str(err)
+
+
+def test_infeasible_min_normal(paper_plan):
+    p = _problem(paper_plan, min_normal_force_n=60.0)
+    with pytest.raises(InfeasibleError) as ei:
+        solve_force_problem(p)
+    # The middle contact's normal force is fixed by the wrench at 100/3 N: no joint torque changes it.
+    assert ei.value.max_min_normal_force_n == pytest.approx(100 / 3, rel=1e-6)
+    assert "min_normal:c2" in ei.value.conflicting
+    lim = replace(p.limits, min_normal_force_n=np.full(3, 100 / 3 * (1 - 1e-5)))
+    solve_force_problem(replace(p, limits=lim))
+
+
+def test_wrench_too_large_reports_largest_feasible_multiple(paper_plan):
+    p = build_force_problem(paper_plan.grasp, 3 * WD, paper_plan.scenario.contact_limits)
+    with pytest.raises(InfeasibleError) as ei:
+        solve_force_problem(p)
+    s = ei.value.max_wrench_scale
+    assert s is not None and 1 / 3 < s < 1  # w_d itself is feasible; 3 w_d is not
+    assert set(ei.value.conflicting) == {"max_force:c2", "max_force:c3"}  # an irreducible subset
+    lim = paper_plan.scenario.contact_limits
+    solve_force_problem(build_force_problem(paper_plan.grasp, 3 * WD * s * (1 - 1e-5), lim))
+    with pytest.raises(InfeasibleError):
+        solve_force_problem(build_force_problem(paper_plan.grasp, 3 * WD * s * (1 + 1e-3), lim), diagnose=False)
+    assert max_min_normal_force(build_force_problem(paper_plan.grasp, WD, paper_plan.scenario.contact_limits)) >= 20
+
+
+def test_min_friction_coefficient_of_feasible_problem(paper_plan):
+    p = build_force_problem(paper_plan.grasp, WD, paper_plan.scenario.contact_limits)
+    mu = min_friction_coefficient(p)
+    assert mu is not None and mu <= 1.0
+
+
+def test_closing_grasp(paper_plan):
+    c = paper_plan.closing
+    assert np.allclose(paper_plan.grasp.G @ c.forces, 0, atol=1e-9)
+    f = c.contact_forces
+    assert f[0, 0] == pytest.approx(20) and f[2, 0] == pytest.approx(20)
+    assert np.allclose(f[1], 0, atol=1e-7)  # B cannot press the middle contact
+    assert paper_plan.closing_torques_n_m[0] == pytest.approx(0, abs=1e-9)  # joint 1 makes no internal force
+    p = closing_force_problem(paper_plan.grasp, paper_plan.scenario.contact_limits)
+    assert p.limits.min_normal_force_n[1] == 0
+
+
+def test_unknown_solver(paper_plan):
+    with pytest.raises(SolverError, match="unknown solver"):
+        solve_force_problem(build_force_problem(paper_plan.grasp, WD, paper_plan.scenario.contact_limits), "cvx")
+
+
+def test_uniform_limits():
+    lim = ContactLimits.uniform(2, 10, 1, 0.5, 0.2)
+    assert np.allclose(lim.planning_friction, 0.4)

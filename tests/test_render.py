@@ -1,0 +1,119 @@
+"""Headless rendering and plots: frames show the beam, the beam moves, videos decode, plots carry the data."""
+
+import numpy as np
+import pytest
+
+from yieldgrasp import _gl
+from yieldgrasp.exceptions import RenderError
+
+
+@pytest.fixture(scope="module")
+def saved_run(tmp_path_factory, paper_plan):
+    from yieldgrasp.cli import render_meta
+    from yieldgrasp.model import build_scene
+    from yieldgrasp.report import analysis_report
+    from yieldgrasp.rollout import run_rollout
+    from tests.conftest import with_sim
+    from yieldgrasp import make_plan
+
+    plan = make_plan(with_sim(paper_plan.scenario, hold_s=0.2, max_hold_s=0.2))
+    scene = build_scene(plan.scenario, 10.0, plan.grasp.J, plan.grasp.G)
+    res = run_rollout(plan, scene)
+    report = analysis_report(plan)
+    report["render"] = render_meta(plan, scene)
+    return plan, res, report
+
+
+@pytest.fixture(scope="module")
+def run(saved_run):
+    from yieldgrasp.render import run_from_parts
+
+    plan, res, report = saved_run
+    import mujoco
+
+    if _gl.BACKEND is None:
+        pytest.skip("no off-screen GL library loads (neither libEGL nor libOSMesa): rendering tests skipped")
+    model = mujoco.MjModel.from_xml_string(res.xml)
+    try:
+        from yieldgrasp.render import SceneRenderer
+
+        SceneRenderer(model, 64, 48).close()
+    except RenderError as exc:
+        pytest.skip(f"off-screen rendering unavailable here: {exc}")
+    return run_from_parts(model, res.timeseries, report)
+
+
+def _beam_mask(img):
+    """Pixels in the stress colour map's saturated hues (the rod), not the grey/blue background."""
+    f = img.astype(float) / 255
+    sat = f.max(axis=2) - f.min(axis=2)
+    return sat > 0.45
+
+
+def test_frame_shows_the_beam_and_it_moves(run):
+    from yieldgrasp.render import render_frames
+
+    first, last = list(render_frames(run, "side", frames=2))
+    assert first.shape == (480, 640, 3) and first.std() > 10  # not blank
+    m0, m1 = _beam_mask(first), _beam_mask(last)
+    assert m0.sum() > 2000 and m1.sum() > 2000
+    # The beam bends down by ~16 cm: many of its pixels move, and on average they move down the frame.
+    assert (m0 ^ m1).sum() > 1500
+    assert np.nonzero(m1)[0].mean() - np.nonzero(m0)[0].mean() > 10
+
+
+def test_closeup_shows_the_finger(run):
+    from yieldgrasp.render import render_frames
+
+    (img,) = list(render_frames(run, "closeup", frames=1, width=320, height=240))
+    f = img.astype(float)
+    orange = (f[..., 0] > 150) & (f[..., 1] > 80) & (f[..., 1] < 180) & (f[..., 2] < 90)
+    assert orange.sum() > 300  # the links' colour
+
+
+def test_video_decodes_with_the_frame_count(run, tmp_path):
+    import imageio.v2 as imageio
+
+    from yieldgrasp.render import render_video
+
+    stats = render_video(run, tmp_path / "v.mp4", "side", fps=10, width=320, height=240, frames=12)
+    assert stats["frames"] == 12
+    reader = imageio.get_reader(tmp_path / "v.mp4")
+    frames = [f for f in reader]
+    reader.close()
+    assert len(frames) == 12 and frames[0].shape == (240, 320, 3)
+    gif = render_video(run, tmp_path / "v.gif", "closeup", fps=10, width=160, height=120, frames=5)
+    assert gif["frames"] == 5
+    assert len(imageio.mimread(tmp_path / "v.gif")) == 5
+
+
+def test_unknown_camera(run):
+    from yieldgrasp.render import render_frames
+
+    with pytest.raises(RenderError, match="unknown camera"):
+        next(render_frames(run, "top", frames=1))
+
+
+def test_plots_carry_the_time_series(saved_run, tmp_path):
+    from yieldgrasp.plots import forces_figure, friction_figure, motion_figure, plot_meta, save_plots, stress_figure
+
+    plan, res, _ = saved_run
+    ts, meta = res.timeseries, plot_meta(plan)
+    fig = forces_figure(ts, meta)
+    ax0 = fig.axes[0]
+    assert np.allclose(ax0.lines[0].get_ydata(), ts["contact_force_n"][:, 0, 0])
+    assert np.allclose(ax0.lines[1].get_ydata(), np.hypot(ts["contact_force_n"][:, 0, 1], ts["contact_force_n"][:, 0, 2]))
+    assert np.allclose(friction_figure(ts, meta).axes[0].lines[2].get_ydata(), ts["friction_ratio"][:, 2])
+    mf = motion_figure(ts, meta)
+    assert np.allclose(mf.axes[0].lines[0].get_ydata(), ts["tip_deflection_m"])
+    assert np.allclose(stress_figure(ts, meta).axes[0].lines[0].get_ydata(), ts["root_stress_ratio"])
+    paths = save_plots(ts, meta, tmp_path)
+    assert len(paths) == 4 and all(p.stat().st_size > 10_000 for p in paths)
+
+
+def test_missing_gl_is_a_named_error(monkeypatch):
+    from yieldgrasp import render
+
+    monkeypatch.setattr(render._gl, "BACKEND", None)
+    with pytest.raises(RenderError, match="libegl1 libegl-mesa0.*libosmesa6"):
+        render._import_mujoco()

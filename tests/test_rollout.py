@@ -1,0 +1,93 @@
+"""The MuJoCo rollout: the beam bends as the elastica says, the hand is in equilibrium, the checks are honest."""
+
+import numpy as np
+import pytest
+
+from tests.conftest import with_sim
+from yieldgrasp import load_scenario, make_plan
+from yieldgrasp.beam import cantilever_elastica
+from yieldgrasp.exceptions import SimulationError
+from yieldgrasp.rollout import run_rollout
+
+
+@pytest.fixture(scope="module")
+def paper_run(paper_plan):
+    return run_rollout(paper_plan)
+
+
+def test_paper_rollout_matches_the_elastica(paper, paper_run):
+    el = cantilever_elastica(0.4, paper.beam.bending_stiffness_n_m2, 100.0, "follower")
+    assert paper_run.tip_deflection_m == pytest.approx(el.transverse_tip_m, rel=0.02)
+    assert paper_run.timeseries["root_moment_n_m"][-1] == pytest.approx(el.root_moment_n_m, rel=0.02)
+    twist_lin = 0.8 * 0.4 / paper.beam.torsional_stiffness_n_m2
+    assert abs(paper_run.tip_twist_rad) == pytest.approx(twist_lin, rel=0.03)
+    assert np.max(paper_run.timeseries["edge_strain_max"]) < 1e-3
+
+
+def test_contacts_balance_the_task_wrench(paper_plan, paper_run):
+    """Static at the end: the contacts apply -w_d to the beam about its axis (G f = -w, eq. 8)."""
+    w = paper_run.timeseries["contact_wrench_n"][-1]
+    assert np.allclose(w[:3], -paper_plan.task_wrench[:3], atol=0.5)  # N, against 100 N
+    assert w[5] == pytest.approx(-0.8, rel=0.01)
+    # With the planned contact points, G f of the measured forces is the same wrench to within the points' drift.
+    g_f = paper_plan.grasp.G @ paper_run.timeseries["contact_force_n"][-1].ravel()
+    assert g_f[1] == pytest.approx(-100.0, rel=0.02)
+
+
+def test_difference_from_plan_is_mostly_passive(paper_plan, paper_run):
+    split = paper_run.force_split
+    assert split["rest_relative"] < 0.2
+    assert split["passive_relative"] > split["rest_relative"]
+    # MuJoCo's friction creeps until the tangential forces at contacts 1 and 3 balance along the passive mode.
+    fc = paper_run.timeseries["contact_force_n"][-1]
+    assert fc[0, 1] == pytest.approx(fc[2, 1], rel=0.15)
+
+
+def test_checks_report_measured_values(paper_plan, paper_run):
+    checks = {c.name: c for c in paper_run.checks}
+    assert set(checks) == {"contact_maintained", "min_normal_force", "friction_ratio", "slip_speed", "max_contact_force",
+                           "tip_deflection", "tip_twist", "root_yields", "static", "force_tracking"}
+    assert checks["root_yields"].passed and checks["root_yields"].value < 1
+    assert checks["contact_maintained"].passed and checks["slip_speed"].passed
+    for c in checks.values():
+        assert c.passed == (c.value <= c.limit * (1 + 1e-3) if c.name not in ("min_normal_force", "contact_maintained")
+                            else c.value >= c.limit * (1 - 1e-3))
+    assert paper_run.passed == all(c.passed for c in checks.values())
+    ts = paper_run.timeseries
+    n = len(ts["time_s"])
+    for key in ("contact_force_n", "slip_speed_m_s", "tip_deflection_m", "qpos", "root_stress_ratio"):
+        assert len(ts[key]) == n
+
+
+def test_hold_lasts_until_static(paper, paper_run):
+    ts = paper_run.timeseries
+    assert ts["time_s"][-1] >= paper.simulation.close_s + paper.simulation.ramp_s + paper.simulation.hold_s - 1e-9
+    checks = {c.name: c for c in paper_run.checks}
+    assert checks["static"].passed
+
+
+def test_dead_load_rollout(paper):
+    scn = with_sim(paper, load_mode="dead", hold_s=0.3, max_hold_s=0.3)
+    res = run_rollout(make_plan(scn))
+    el = cantilever_elastica(0.4, paper.beam.bending_stiffness_n_m2, 100.0, "dead")
+    assert res.load_mode == "dead"
+    assert res.tip_deflection_m == pytest.approx(el.transverse_tip_m, rel=0.03)
+
+
+def test_margin_scenario_grasp_holds():
+    res = run_rollout(make_plan(load_scenario("paper-margin")))
+    checks = {c.name: c for c in res.checks}
+    for name in ("contact_maintained", "min_normal_force", "friction_ratio", "slip_speed"):
+        assert checks[name].passed, name
+    assert res.max_friction_ratio < 0.9
+
+
+def test_divergence_is_an_error(paper):
+    """A load far beyond the grasp's strength makes the links tunnel into the rod: stopped with step and time."""
+    plan = make_plan(with_sim(paper, hold_s=0.2, max_hold_s=0.2), wrench=np.array([0, 100, 0, 0, 0, 0.8]))
+    import dataclasses
+
+    heavy = dataclasses.replace(plan, task_wrench=np.array([0, 4000.0, 0, 0, 0, 0.8]))
+    with pytest.raises(SimulationError, match=r"at step \d+ \(t = "):
+        run_rollout(heavy)
+

@@ -1,0 +1,144 @@
+"""Scenario loading and validation: every problem reported, never a traceback from inside."""
+
+import math
+import re
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from yieldgrasp.exceptions import ScenarioError, YieldGraspError
+from yieldgrasp.scenario import load_scenario, packaged_scenarios, parse_scenario, scenario_text
+
+PAPER = scenario_text("paper")
+
+
+def _edit(text: str, key: str, value: str) -> str:
+    new, n = re.subn(rf"^{re.escape(key)} = .*$", f"{key} = {value}", text, count=1, flags=re.M)
+    assert n == 1, key
+    return new
+
+
+def test_packaged_scenarios_load_and_round_trip():
+    assert {"paper", "paper-margin"} <= set(packaged_scenarios())
+    for name in packaged_scenarios():
+        s = load_scenario(name)
+        assert s.name == name
+        assert parse_scenario(scenario_text(name)).beam == s.beam
+
+
+def test_paper_constants():
+    s = load_scenario()
+    assert s.name == "paper"
+    assert s.beam.section.radius_m == 0.011 and s.beam.length_m == 0.4
+    assert s.limits.max_twist_rad == pytest.approx(math.radians(3))
+    assert s.failure.wrench == (0.0, 100.0, 0.0, 0.0, 0.0, 0.8)
+    assert s.contact_limits.friction_margin == 0.0
+    assert load_scenario("paper-margin").contact_limits.friction_margin == 0.1
+
+
+def test_poisson_ratio_gives_shear_modulus():
+    text = PAPER.replace("shear_modulus_pa = 3.872e8", "poisson_ratio = 0.42")
+    s = parse_scenario(text)
+    assert s.beam.material.shear_modulus_pa == pytest.approx(1.1e9 / 2.84)
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "expect"),
+    [
+        ("radius_m", "-0.011", r"beam.radius_m = -0.011 is not allowed: it must be > 0"),
+        ("friction_coefficient", "-1.0", r"contacts.friction_coefficient = -1.0 .* must be >= 0"),
+        ("min_normal_force_n", "150.0", r"min_normal_force_n = 150.0 is above contacts.max_force_n = 100.0"),
+        ("criterion", '"rankine"', r"failure.criterion = 'rankine' .* one of 'tresca', 'von_mises'"),
+        ("vertices", "2.5", r"simulation.vertices = 2.5 .* must be an integer"),
+        ("gravity", '"yes"', r"simulation.gravity = 'yes' .* true or false"),
+        ("wrench", "[0.0, 100.0]", r"failure.wrench = .* must have 6 values"),
+        ("friction_margin", "1.0", r"friction_margin = 1.0 .* \[0, 1\)"),
+        ("safety_factor", "0.5", r"safety_factor = 0.5 .* >= 1"),
+        ("contact_links", "[0, 1, 5]", r"hand.contact_links names link 5; the hand has links 0..2"),
+        ("grasp_station_m", "0.5", r"grasp_station_m = 0.5 lies beyond beam.length_m = 0.4"),
+        ("timestep_s", "0.5", r"timestep_s = 0.5 .* \(0, 0.01\]"),
+        ("youngs_modulus_pa", "nan", r"youngs_modulus_pa = nan .* finite number"),
+    ],
+)
+def test_bad_values_are_named(key, value, expect):
+    with pytest.raises(ScenarioError, match=expect):
+        parse_scenario(_edit(PAPER, key, value))
+
+
+def test_unknown_keys_and_all_problems_at_once():
+    text = _edit(PAPER, "radius_m", "-1.0")
+    text = _edit(text, "friction_coefficient", "-0.5")
+    text = text.replace("[limits]", "[limits]\nmax_deflection_cm = 20")
+    text = text + "\n[extra]\nfoo = 1\n"
+    with pytest.raises(ScenarioError) as ei:
+        parse_scenario(text, source="mine.toml")
+    msg = str(ei.value)
+    assert len(ei.value.problems) == 4
+    assert msg.startswith("mine.toml: 4 problems")
+    assert "unknown key limits.max_deflection_cm" in msg and "unknown key 'extra'" in msg
+    assert "beam.radius_m" in msg and "contacts.friction_coefficient" in msg
+
+
+def test_missing_keys():
+    text = PAPER.replace("length_m = 0.4", "")
+    with pytest.raises(ScenarioError, match="missing key beam.length_m"):
+        parse_scenario(text)
+
+
+def test_broken_toml_reports_line():
+    with pytest.raises(ScenarioError, match=r"broken TOML: .*line 12"):
+        parse_scenario("\n".join(PAPER.splitlines()[:11] + ["radius_m = = 3"] + PAPER.splitlines()[12:]))
+
+
+def test_geometry_contact_off_surface_and_outward_normal():
+    with pytest.raises(ScenarioError, match="sits .* from the beam axis"):
+        parse_scenario(_edit(PAPER, "base_position_m", "[-0.012, -0.011]"))
+    flipped = _edit(PAPER, "base_angle_rad", "-1.5707963267948966")
+    flipped = _edit(flipped, "base_position_m", "[0.011, 0.011]")
+    flipped = _edit(flipped, "joint_angles_rad", "[0.0, -1.5707963267948966, -1.5707963267948966]")
+    with pytest.raises(ScenarioError, match="points out of the beam"):
+        parse_scenario(flipped)
+
+
+def test_missing_file_and_unknown_name(tmp_path):
+    with pytest.raises(ScenarioError, match="neither a packaged scenario"):
+        load_scenario(tmp_path / "nope.toml")
+    with pytest.raises(ScenarioError, match="no packaged scenario named"):
+        scenario_text("nope")
+    bad = tmp_path / "bin.toml"
+    bad.write_bytes(b"\xff\xfe\x00")
+    with pytest.raises(ScenarioError, match="cannot read"):
+        load_scenario(bad)
+
+
+LINES = PAPER.splitlines()
+VALUE_LINES = [i for i, line in enumerate(LINES) if " = " in line and not line.startswith("#")]
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    st.lists(
+        st.tuples(
+            st.sampled_from(VALUE_LINES),
+            st.one_of(
+                st.floats(allow_nan=True, allow_infinity=True).map(repr),
+                st.integers(-10**6, 10**6).map(str),
+                st.text(max_size=8).map(lambda s: '"' + s.replace('"', "").replace("\\", "") + '"'),
+                st.lists(st.floats(-1e3, 1e3), max_size=7).map(str),
+                st.sampled_from(["true", "[", "{}", "[[1, 2], [3]]", "-0.0", "1e400"]),
+            ),
+        ),
+        min_size=1,
+        max_size=4,
+    )
+)
+def test_loader_raises_only_scenario_errors(edits):
+    lines = list(LINES)
+    for i, value in edits:
+        key = lines[i].split(" = ")[0]
+        lines[i] = f"{key} = {value}"
+    try:
+        parse_scenario("\n".join(lines))
+    except YieldGraspError:
+        pass
