@@ -10,6 +10,11 @@ from __future__ import annotations
 import ctypes
 import ctypes.util
 import os
+import sys
+
+#: True when ``mujoco`` was imported before yieldgrasp with MUJOCO_GL unset: its GL choice (GLFW, which needs a
+#: display) is already fixed, whatever this module sets.
+MUJOCO_PREIMPORTED = "mujoco" in sys.modules and "MUJOCO_GL" not in os.environ
 
 VALID = ("egl", "osmesa", "glfw", "glx", "disable", "disabled", "off", "false", "0", "enable", "enabled", "on", "true", "1", "")
 

@@ -65,6 +65,11 @@ class FrameData:
 
 
 def _import_mujoco():
+    if _gl.MUJOCO_PREIMPORTED:
+        raise RenderError(
+            "mujoco was imported before yieldgrasp with MUJOCO_GL unset, so it chose GLFW, which needs a display; "
+            "import yieldgrasp first, or set MUJOCO_GL=egl (or osmesa) before importing mujoco"
+        )
     if _gl.BACKEND is None:
         raise RenderError(f"no off-screen OpenGL library loads (neither libEGL nor libOSMesa); {INSTALL_HINT}")
     try:

@@ -1,0 +1,57 @@
+"""The batched exact solver, and the benchmark itself as a smoke test (figures, not pass/fail)."""
+
+import numpy as np
+import pytest
+
+from yieldgrasp.batch import CompiledForceSolver
+from yieldgrasp.bench import random_grasp, run_bench
+from yieldgrasp.exceptions import InfeasibleError
+from yieldgrasp.forces import ContactLimits, build_force_problem, solve_force_problem
+
+
+def test_compiled_solver_matches_exact(paper_plan):
+    cs = CompiledForceSolver(paper_plan.grasp, paper_plan.scenario.contact_limits)
+    f, _, status, _ = cs.solve(paper_plan.task_wrench)
+    assert status == "Solved"
+    assert np.allclose(f, paper_plan.forces.forces, atol=1e-7)
+
+
+def test_batch_is_exact_and_flags_infeasible(paper_plan):
+    g, lim = paper_plan.grasp, paper_plan.scenario.contact_limits
+    rng = np.random.default_rng(3)
+    W = paper_plan.task_wrench[None] * rng.uniform(0.3, 1.6, size=(300, 1)) + rng.normal(size=(300, 6)) * [4, 4, 4, 0.05, 0.05, 0.05]
+    batch = CompiledForceSolver(g, lim).solve_batch(W)
+    assert (~batch.feasible).any() and batch.feasible.any()  # the range crosses the feasibility edge
+    for i in range(0, 300, 7):
+        try:
+            ref = solve_force_problem(build_force_problem(g, W[i], lim), diagnose=False)
+        except InfeasibleError:
+            assert not batch.feasible[i]
+            continue
+        assert batch.feasible[i]
+        assert batch.norms[i] == pytest.approx(ref.norm, rel=1e-7)
+    assert np.nanmax(batch.kkt_residual) < 1e-8
+
+
+def test_batch_on_random_hand():
+    rng = np.random.default_rng(5)
+    g = random_grasp(6, rng)
+    lim = ContactLimits.uniform(6, 1000.0, 1.0, 1.0)
+    W = np.array([0, 20.0, 0, 0, 0, 0.05])[None] + rng.normal(size=(50, 6)) * [2, 2, 2, 0.01, 0.01, 0.01]
+    batch = CompiledForceSolver(g, lim).solve_batch(W)
+    for i in range(0, 50, 5):
+        try:
+            ref = solve_force_problem(build_force_problem(g, W[i], lim), diagnose=False)
+            assert batch.norms[i] == pytest.approx(ref.norm, rel=1e-6)
+        except InfeasibleError:
+            assert not batch.feasible[i]
+
+
+def test_bench_quick_smoke():
+    r = run_bench(quick=True)
+    o = r["optimizer"]
+    for key in ("median_us", "baseline_median_us", "speedup", "objective_gap", "batch_per_s"):
+        assert np.isfinite(o[key])
+    assert o["batch_max_relative_error_vs_clarabel"] < 1e-6
+    assert r["rollout"]["real_time_factor"] > 0 and r["rollout"]["wall_s"] > 0
+    assert "fps" in r["render"]
