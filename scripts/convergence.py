@@ -1,6 +1,6 @@
 """The rod's convergence study: beam error against vertex count and time step (docs/beam-model.md).
 
-    python scripts/convergence.py            # prints a Markdown table
+python scripts/convergence.py            # prints a Markdown table
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ from yieldgrasp.model import build_beam, load_beam_end
 
 
 def study(vertices=(12, 22, 42, 82), timesteps=(0.0005, 0.001, 0.002), settle_s: float = 2.0):
+    """Errors of the rod against closed forms and the elastica, per vertex count and time step."""
     base = load_scenario("paper")
     b = base.beam
     ei, gj, length = b.bending_stiffness_n_m2, b.torsional_stiffness_n_m2, b.length_m
@@ -33,19 +34,28 @@ def study(vertices=(12, 22, 42, 82), timesteps=(0.0005, 0.001, 0.002), settle_s:
             r_tw = load_beam_end(rod, steps, torque_n_m=0.01)
             r_dead = load_beam_end(rod, steps, force_n=100.0, load="dead")
             r_foll = load_beam_end(rod, steps, force_n=100.0, load="follower")
-            rows.append({
-                "vertices": n, "timestep_ms": dt * 1e3,
-                "linear_error": r_lin["deflection_m"] / lin - 1, "twist_error": r_tw["twist_rad"] / twist - 1,
-                "dead_error": r_dead["deflection_m"] / dead - 1, "follower_error": r_foll["deflection_m"] / foll - 1,
-                "edge_strain": max(r_dead["edge_strain_max"], r_foll["edge_strain_max"]),
-                "steps_per_s": steps / wall, "warnings": sum(r_foll["warnings"]) + sum(r_dead["warnings"]),
-            })
+            rows.append(
+                {
+                    "vertices": n,
+                    "timestep_ms": dt * 1e3,
+                    "linear_error": r_lin["deflection_m"] / lin - 1,
+                    "twist_error": r_tw["twist_rad"] / twist - 1,
+                    "dead_error": r_dead["deflection_m"] / dead - 1,
+                    "follower_error": r_foll["deflection_m"] / foll - 1,
+                    "edge_strain": max(r_dead["edge_strain_max"], r_foll["edge_strain_max"]),
+                    "steps_per_s": steps / wall,
+                    "warnings": sum(r_foll["warnings"]) + sum(r_dead["warnings"]),
+                }
+            )
     return rows
 
 
 def markdown(rows) -> str:
-    head = ("| vertices | dt (ms) | 1 N vs F l^3/3EI | 0.01 N*m vs T l/GJ | 100 N dead vs elastica | "
-            "100 N follower vs elastica | largest edge strain | steps/s (no contact) | warnings |\n|---|---|---|---|---|---|---|---|---|")
+    """The study as a Markdown table."""
+    head = (
+        "| vertices | dt (ms) | 1 N vs F l^3/3EI | 0.01 N*m vs T l/GJ | 100 N dead vs elastica | "
+        "100 N follower vs elastica | largest edge strain | steps/s (no contact) | warnings |\n|---|---|---|---|---|---|---|---|---|"
+    )
     body = [
         f"| {r['vertices']} | {r['timestep_ms']:g} | {100 * r['linear_error']:+.3f} % | {100 * r['twist_error']:+.4f} % | "
         f"{100 * r['dead_error']:+.3f} % | {100 * r['follower_error']:+.3f} % | {r['edge_strain']:.1e} | "

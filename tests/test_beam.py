@@ -26,7 +26,9 @@ from yieldgrasp.exceptions import FailureUnreachableError
 def test_circle_section_against_quadrature():
     r = 0.011
     sec = Section("circle", radius_m=r)
-    ixx = integrate.dblquad(lambda y, x: y**2, -r, r, lambda x: -math.sqrt(r * r - x * x), lambda x: math.sqrt(r * r - x * x))[0]
+    ixx = integrate.dblquad(
+        lambda y, x: y**2, -r, r, lambda x: -math.sqrt(r * r - x * x), lambda x: math.sqrt(r * r - x * x)
+    )[0]
     assert sec.second_moment_x_m4 == pytest.approx(ixx, rel=1e-8)
     assert sec.torsion_constant_m4 == pytest.approx(2 * ixx, rel=1e-8)  # polar = Ixx + Iyy
     assert sec.area_m2 == pytest.approx(math.pi * r**2)
@@ -65,7 +67,10 @@ def test_equivalent_stress_against_principal_stresses():
 def test_deflection_formulas_against_integrated_euler_bernoulli():
     ei, l, f, m = 12.65, 0.4, 3.0, 0.7
     x = np.linspace(0, l, 20001)
-    for moment, expected in ((f * (l - x), tip_force_deflection_m(f, l, ei)), (np.full_like(x, m), end_moment_deflection_m(m, l, ei))):
+    for moment, expected in (
+        (f * (l - x), tip_force_deflection_m(f, l, ei)),
+        (np.full_like(x, m), end_moment_deflection_m(m, l, ei)),
+    ):
         slope = integrate.cumulative_trapezoid(moment / ei, x, initial=0)
         y = integrate.cumulative_trapezoid(slope, x, initial=0)
         assert y[-1] == pytest.approx(expected, rel=1e-6)
@@ -126,7 +131,9 @@ def _brute_force(beam, limits, request, n=1201):
     lc = sol.characteristic_length_m
     grid_f, grid_t = np.meshgrid(np.linspace(0, f_max, n), np.linspace(0, t_max, n))
     sec = beam.section
-    sigma = grid_f * beam.grasp_station_m * sec.radius_m / sec.second_moment_x_m4 + abs(request.axial_force_n) / sec.area_m2
+    sigma = (
+        grid_f * beam.grasp_station_m * sec.radius_m / sec.second_moment_x_m4 + abs(request.axial_force_n) / sec.area_m2
+    )
     tau = grid_t / sec.torsion_modulus_m3
     beta = 4.0 if request.criterion == "tresca" else 3.0
     fails = np.sqrt(sigma**2 + beta * tau**2) >= request.safety_factor * beam.material.yield_strength_pa

@@ -19,7 +19,14 @@ def test_compiled_solver_matches_exact(paper_plan):
 def test_batch_is_exact_and_flags_infeasible(paper_plan):
     g, lim = paper_plan.grasp, paper_plan.scenario.contact_limits
     rng = np.random.default_rng(3)
-    W = paper_plan.task_wrench[None] * rng.uniform(0.3, 1.6, size=(300, 1)) + rng.normal(size=(300, 6)) * [4, 4, 4, 0.05, 0.05, 0.05]
+    W = paper_plan.task_wrench[None] * rng.uniform(0.3, 1.6, size=(300, 1)) + rng.normal(size=(300, 6)) * [
+        4,
+        4,
+        4,
+        0.05,
+        0.05,
+        0.05,
+    ]
     batch = CompiledForceSolver(g, lim).solve_batch(W)
     assert (~batch.feasible).any() and batch.feasible.any()  # the range crosses the feasibility edge
     for i in range(0, 300, 7):

@@ -75,12 +75,29 @@ def test_run_writes_everything(run_dir):
     out, code = run_dir
     report = json.loads((out / "report.json").read_text())
     assert code == (0 if report["rollout"]["passed"] else 1)
-    for name in ("report.json", "report.md", "scene.xml", "timeseries.npz", "plot_forces.png", "plot_friction.png",
-                 "plot_motion.png", "plot_stress.png"):
+    for name in (
+        "report.json",
+        "report.md",
+        "scene.xml",
+        "timeseries.npz",
+        "plot_forces.png",
+        "plot_friction.png",
+        "plot_motion.png",
+        "plot_stress.png",
+    ):
         assert (out / name).exists(), name
     r = report["rollout"]
-    for key in ("passed", "checks", "tip_deflection_m", "tip_twist_deg", "max_friction_ratio", "max_slip_speed_m_s",
-                "min_normal_force_n", "root_safety_ratio", "load_mode"):
+    for key in (
+        "passed",
+        "checks",
+        "tip_deflection_m",
+        "tip_twist_deg",
+        "max_friction_ratio",
+        "max_slip_speed_m_s",
+        "min_normal_force_n",
+        "root_safety_ratio",
+        "load_mode",
+    ):
         assert key in r
     for c in r["checks"]:
         assert set(c) >= {"name", "value", "limit", "unit", "passed"}

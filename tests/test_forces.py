@@ -15,7 +15,6 @@ from yieldgrasp.forces import (
     constraint_margins,
     joint_torques,
     max_min_normal_force,
-    max_wrench_scale,
     min_friction_coefficient,
     solve_force_problem,
 )
@@ -25,7 +24,9 @@ WD = np.array([0, 100, 0, 0, 0, 0.8])
 
 
 def _problem(plan, **limits):
-    lim = replace(plan.scenario.contact_limits, **{k: np.full(3, v) if k != "friction_margin" else v for k, v in limits.items()})
+    lim = replace(
+        plan.scenario.contact_limits, **{k: np.full(3, v) if k != "friction_margin" else v for k, v in limits.items()}
+    )
     return build_force_problem(plan.grasp, WD, lim)
 
 
@@ -69,8 +70,14 @@ def test_kkt_stationarity_from_duals(paper_plan):
 
     p = build_force_problem(paper_plan.grasp, WD, paper_plan.scenario.contact_limits)
     form = conic_form(p)
-    res = clarabel.DefaultSolver(sp.triu(sp.csc_matrix(form.P)).tocsc(), form.q, sp.csc_matrix(form.A), form.b,
-                                 form.cones, clarabel.DefaultSettings()).solve()
+    res = clarabel.DefaultSolver(
+        sp.triu(sp.csc_matrix(form.P)).tocsc(),
+        form.q,
+        sp.csc_matrix(form.A),
+        form.b,
+        form.cones,
+        clarabel.DefaultSettings(),
+    ).solve()
     x, z = np.array(res.x), np.array(res.z)
     assert np.linalg.norm(form.P @ x + form.q + form.A.T @ z) < 1e-7
     for kind, _i, r0, nr in form.blocks:

@@ -1,6 +1,5 @@
 """The MuJoCo models: they compile and step cleanly, and the rod is the beam of beam theory."""
 
-import math
 from pathlib import Path
 
 import mujoco
@@ -10,7 +9,15 @@ import pytest
 from tests.conftest import with_sim
 from yieldgrasp.beam import cantilever_elastica
 from yieldgrasp.exceptions import SimulationError
-from yieldgrasp.model import build_beam, build_scene, load_beam_end, models_dir, rod_points_m, rod_stiffness, servo_joints
+from yieldgrasp.model import (
+    build_beam,
+    build_scene,
+    load_beam_end,
+    models_dir,
+    rod_points_m,
+    rod_stiffness,
+    servo_joints,
+)
 
 MODEL_FILES = sorted(str(p.relative_to(models_dir())) for p in Path(models_dir()).rglob("*.xml"))
 
@@ -23,7 +30,9 @@ def test_every_model_compiles_and_steps_a_second_without_warnings(name):
         mujoco.mj_resetDataKeyframe(m, d, 0)
     for _ in range(int(round(1.0 / m.opt.timestep))):
         mujoco.mj_step(m, d)
-    assert all(w.number == 0 for w in d.warning), [mujoco.mjtWarning(i).name for i, w in enumerate(d.warning) if w.number]
+    assert all(w.number == 0 for w in d.warning), [
+        mujoco.mjtWarning(i).name for i, w in enumerate(d.warning) if w.number
+    ]
     assert np.all(np.isfinite(d.qpos))
 
 
@@ -36,8 +45,20 @@ def test_built_scene_matches_models_scene(paper):
     ref = mujoco.MjModel.from_xml_path(str(models_dir() / "scene.xml"))
     built = build_scene(paper).model
     assert (built.nq, built.nv, built.nbody, built.ngeom, built.nu) == (ref.nq, ref.nv, ref.nbody, ref.ngeom, ref.nu)
-    for field in ("body_mass", "body_pos", "geom_size", "geom_friction", "geom_solref", "jnt_stiffness", "dof_damping",
-                  "dof_armature", "actuator_ctrlrange", "cam_pos", "flex_radius", "flex_bending"):
+    for field in (
+        "body_mass",
+        "body_pos",
+        "geom_size",
+        "geom_friction",
+        "geom_solref",
+        "jnt_stiffness",
+        "dof_damping",
+        "dof_armature",
+        "actuator_ctrlrange",
+        "cam_pos",
+        "flex_radius",
+        "flex_bending",
+    ):
         a, b = np.sort(getattr(ref, field).ravel()), np.sort(getattr(built, field).ravel())
         assert np.allclose(a, b, rtol=1e-7, atol=1e-12), field
     assert np.allclose(built.key_qpos[0], ref.key_qpos[0])
@@ -96,7 +117,10 @@ def test_paper_load_matches_elastica(paper, rod, load):
 def test_rod_converges_at_second_order(paper):
     ei = paper.beam.bending_stiffness_n_m2
     lin = 0.4**3 / (3 * ei)
-    errs = [abs(load_beam_end(build_beam(with_sim(paper, vertices=n)), 1500, force_n=1.0)["deflection_m"] / lin - 1) for n in (12, 22)]
+    errs = [
+        abs(load_beam_end(build_beam(with_sim(paper, vertices=n)), 1500, force_n=1.0)["deflection_m"] / lin - 1)
+        for n in (12, 22)
+    ]
     assert errs[0] / errs[1] > 3.0  # halving h cuts the error about four times
 
 
@@ -109,7 +133,8 @@ def test_unsupported_sections_are_named(paper):
 
     from yieldgrasp.beam import Section
 
-    rect = dataclasses.replace(paper, beam=dataclasses.replace(paper.beam, section=Section("rectangle", width_m=0.02, height_m=0.02)))
+    rect = dataclasses.replace(
+        paper, beam=dataclasses.replace(paper.beam, section=Section("rectangle", width_m=0.02, height_m=0.02))
+    )
     with pytest.raises(SimulationError, match="supports only section 'circle'"):
         build_scene(rect)
-

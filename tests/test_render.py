@@ -9,12 +9,12 @@ from yieldgrasp.exceptions import RenderError
 
 @pytest.fixture(scope="module")
 def saved_run(tmp_path_factory, paper_plan):
+    from tests.conftest import with_sim
+    from yieldgrasp import make_plan
     from yieldgrasp.cli import render_meta
     from yieldgrasp.model import build_scene
     from yieldgrasp.report import analysis_report
     from yieldgrasp.rollout import run_rollout
-    from tests.conftest import with_sim
-    from yieldgrasp import make_plan
 
     plan = make_plan(with_sim(paper_plan.scenario, hold_s=0.2, max_hold_s=0.2))
     scene = build_scene(plan.scenario, 10.0, plan.grasp.J, plan.grasp.G)
@@ -102,7 +102,9 @@ def test_plots_carry_the_time_series(saved_run, tmp_path):
     fig = forces_figure(ts, meta)
     ax0 = fig.axes[0]
     assert np.allclose(ax0.lines[0].get_ydata(), ts["contact_force_n"][:, 0, 0])
-    assert np.allclose(ax0.lines[1].get_ydata(), np.hypot(ts["contact_force_n"][:, 0, 1], ts["contact_force_n"][:, 0, 2]))
+    assert np.allclose(
+        ax0.lines[1].get_ydata(), np.hypot(ts["contact_force_n"][:, 0, 1], ts["contact_force_n"][:, 0, 2])
+    )
     assert np.allclose(friction_figure(ts, meta).axes[0].lines[2].get_ydata(), ts["friction_ratio"][:, 2])
     mf = motion_figure(ts, meta)
     assert np.allclose(mf.axes[0].lines[0].get_ydata(), ts["tip_deflection_m"])

@@ -45,13 +45,26 @@ def test_difference_from_plan_is_mostly_passive(paper_plan, paper_run):
 
 def test_checks_report_measured_values(paper_plan, paper_run):
     checks = {c.name: c for c in paper_run.checks}
-    assert set(checks) == {"contact_maintained", "min_normal_force", "friction_ratio", "slip_speed", "max_contact_force",
-                           "tip_deflection", "tip_twist", "root_yields", "static", "force_tracking"}
+    assert set(checks) == {
+        "contact_maintained",
+        "min_normal_force",
+        "friction_ratio",
+        "slip_speed",
+        "max_contact_force",
+        "tip_deflection",
+        "tip_twist",
+        "root_yields",
+        "static",
+        "force_tracking",
+    }
     assert checks["root_yields"].passed and checks["root_yields"].value < 1
     assert checks["contact_maintained"].passed and checks["slip_speed"].passed
     for c in checks.values():
-        assert c.passed == (c.value <= c.limit * (1 + 1e-3) if c.name not in ("min_normal_force", "contact_maintained")
-                            else c.value >= c.limit * (1 - 1e-3))
+        assert c.passed == (
+            c.value <= c.limit * (1 + 1e-3)
+            if c.name not in ("min_normal_force", "contact_maintained")
+            else c.value >= c.limit * (1 - 1e-3)
+        )
     assert paper_run.passed == all(c.passed for c in checks.values())
     ts = paper_run.timeseries
     n = len(ts["time_s"])
@@ -91,3 +104,12 @@ def test_divergence_is_an_error(paper):
     with pytest.raises(SimulationError, match=r"at step \d+ \(t = "):
         run_rollout(heavy)
 
+
+def test_gravity_sags_the_beam_and_the_grasp_still_holds(paper, paper_run):
+    res = run_rollout(make_plan(with_sim(paper, gravity=True)))
+    extra = res.tip_deflection_m - paper_run.tip_deflection_m
+    # The rod's own weight (1.45 N spread over 0.4 m) adds w l^4 / (8 EI) = 0.92 mm by linear theory.
+    w = paper.beam.mass_kg * 9.81 / paper.beam.length_m
+    assert extra == pytest.approx(w * 0.4**4 / (8 * paper.beam.bending_stiffness_n_m2), rel=0.35)
+    checks = {c.name: c for c in res.checks}
+    assert checks["contact_maintained"].passed and checks["slip_speed"].passed

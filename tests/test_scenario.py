@@ -123,7 +123,7 @@ VALUE_LINES = [i for i, line in enumerate(LINES) if " = " in line and not line.s
             st.sampled_from(VALUE_LINES),
             st.one_of(
                 st.floats(allow_nan=True, allow_infinity=True).map(repr),
-                st.integers(-10**6, 10**6).map(str),
+                st.integers(-(10**6), 10**6).map(str),
                 st.text(max_size=8).map(lambda s: '"' + s.replace('"', "").replace("\\", "") + '"'),
                 st.lists(st.floats(-1e3, 1e3), max_size=7).map(str),
                 st.sampled_from(["true", "[", "{}", "[[1, 2], [3]]", "-0.0", "1e400"]),

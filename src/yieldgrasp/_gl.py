@@ -16,7 +16,23 @@ import sys
 #: display) is already fixed, whatever this module sets.
 MUJOCO_PREIMPORTED = "mujoco" in sys.modules and "MUJOCO_GL" not in os.environ
 
-VALID = ("egl", "osmesa", "glfw", "glx", "disable", "disabled", "off", "false", "0", "enable", "enabled", "on", "true", "1", "")
+VALID = (
+    "egl",
+    "osmesa",
+    "glfw",
+    "glx",
+    "disable",
+    "disabled",
+    "off",
+    "false",
+    "0",
+    "enable",
+    "enabled",
+    "on",
+    "true",
+    "1",
+    "",
+)
 
 
 def _loads(names: tuple[str, ...]) -> bool:
@@ -37,7 +53,9 @@ def choose_backend() -> str | None:
     if _loads(("libEGL.so.1", "libEGL.so", ctypes.util.find_library("EGL") or "libEGL.so.1")):
         os.environ["MUJOCO_GL"] = "egl"
         return "egl"
-    if _loads(("libOSMesa.so.8", "libOSMesa.so.6", "libOSMesa.so", ctypes.util.find_library("OSMesa") or "libOSMesa.so")):
+    if _loads(
+        ("libOSMesa.so.8", "libOSMesa.so.6", "libOSMesa.so", ctypes.util.find_library("OSMesa") or "libOSMesa.so")
+    ):
         os.environ["MUJOCO_GL"] = "osmesa"
         os.environ.setdefault("PYOPENGL_PLATFORM", "osmesa")
         return "osmesa"

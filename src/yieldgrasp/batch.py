@@ -19,7 +19,7 @@ import clarabel
 import numpy as np
 import scipy.sparse as sp
 
-from yieldgrasp.forces import ContactLimits, ConicForm, _clarabel_settings, build_force_problem, conic_form
+from yieldgrasp.forces import ConicForm, ContactLimits, _clarabel_settings, build_force_problem, conic_form
 from yieldgrasp.grasp import GraspAnalysis
 
 FEAS_TOL = 1e-9
@@ -79,7 +79,9 @@ class CompiledForceSolver:
         self.basis = base.basis
         self._P = sp.triu(sp.csc_matrix(self.form.P)).tocsc()
         self._A = sp.csc_matrix(self.form.A)
-        self._solver = clarabel.DefaultSolver(self._P, self.form.q, self._A, self.form.b, self.form.cones, _clarabel_settings())
+        self._solver = clarabel.DefaultSolver(
+            self._P, self.form.q, self._A, self.form.b, self.form.cones, _clarabel_settings()
+        )
         # Unpack the cone blocks for the Newton solver: (kind, first row, rows).
         self._blocks = [(kind, r0, nr) for kind, _i, r0, nr in self.form.blocks]
 

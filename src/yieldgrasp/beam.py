@@ -131,7 +131,7 @@ class Material:
 
     @property
     def poisson_ratio(self) -> float:
-        """nu = E / (2 G) - 1 (isotropic relation)."""
+        """Nu = E / (2 G) - 1 (isotropic relation)."""
         return self.youngs_modulus_pa / (2.0 * self.shear_modulus_pa) - 1.0
 
 
@@ -371,7 +371,9 @@ def assess_wrench(beam: Beam, limits: Limits, request: FailureRequest, wrench: n
         twist_rad=twist,
         deflection_margin_m=limits.max_deflection_m - deflection,
         twist_margin_rad=limits.max_twist_rad - twist,
-        within_limits=bool(deflection <= limits.max_deflection_m * (1 + 1e-9) and twist <= limits.max_twist_rad * (1 + 1e-9)),
+        within_limits=bool(
+            deflection <= limits.max_deflection_m * (1 + 1e-9) and twist <= limits.max_twist_rad * (1 + 1e-9)
+        ),
         norm=wrench_norm(w, characteristic_length(beam, request)),
         criterion=request.criterion,
     )
@@ -526,9 +528,7 @@ class Elastica:
     residual: float
 
 
-def cantilever_elastica(
-    length_m: float, bending_stiffness_n_m2: float, force_n: float, load: str = "dead"
-) -> Elastica:
+def cantilever_elastica(length_m: float, bending_stiffness_n_m2: float, force_n: float, load: str = "dead") -> Elastica:
     """Exact large-deflection shape of a clamped-free beam with an end force (inextensible, unshearable).
 
     Solves ``x' = cos(theta)``, ``y' = sin(theta)``, ``EI theta' = m``, ``m' = -(t x P)_z`` on [0, l] with
@@ -550,9 +550,7 @@ def cantilever_elastica(
     s = np.linspace(0.0, length_m, 401)
     lin_angle = force_n * length_m**2 / (2 * ei)
     theta_guess = lin_angle * (2 * s / length_m - (s / length_m) ** 2)
-    y0 = np.vstack(
-        [s, lin_angle * s**2 / length_m, theta_guess, force_n * (length_m - s)]
-    )
+    y0 = np.vstack([s, lin_angle * s**2 / length_m, theta_guess, force_n * (length_m - s)])
 
     def rhs(_s, y, p):
         th = y[2]

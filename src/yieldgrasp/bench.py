@@ -1,5 +1,7 @@
-"""Benchmarks: the force optimizer against an evolutionary stand-in for the paper's GA, the rollout, rendering
-and how cost grows. Figures, not pass/fail: ``yieldgrasp bench [--json] [--quick]``.
+"""Benchmarks: the force optimizer, the rollout, rendering and how cost grows.
+
+The optimizer is compared with an evolutionary stand-in for the paper's GA. Figures, not pass/fail:
+``yieldgrasp bench [--json] [--quick]``.
 
 Every figure is measured in this process, in one run, with ``time.perf_counter`` around the call including the
 Python around the solver.
@@ -35,7 +37,13 @@ def _timed(fn, repeats: int) -> dict:
         out = fn()
         ts.append(time.perf_counter() - t)
     us = np.array(ts) * 1e6
-    return {"median_us": float(np.median(us)), "min_us": float(us.min()), "max_us": float(us.max()), "repeats": repeats, "_out": out}
+    return {
+        "median_us": float(np.median(us)),
+        "min_us": float(us.min()),
+        "max_us": float(us.max()),
+        "repeats": repeats,
+        "_out": out,
+    }
 
 
 def _penalized(problem):
@@ -66,7 +74,9 @@ def bench_optimizer(quick: bool) -> dict:
     }
     objectives = {
         "clarabel (build + solve + certificate)": exact.norm,
-        "clarabel compiled (update b + solve)": float(np.linalg.norm(paths["clarabel compiled (update b + solve)"]["_out"][0])),
+        "clarabel compiled (update b + solve)": float(
+            np.linalg.norm(paths["clarabel compiled (update b + solve)"]["_out"][0])
+        ),
         "qpsolvers + osqp (inscribed polygon)": paths["qpsolvers + osqp (inscribed polygon)"]["_out"].norm,
     }
     # The paper's GA stand-in: differential evolution on the same problem with penalties.
@@ -75,8 +85,14 @@ def bench_optimizer(quick: bool) -> dict:
     de_times, de_objs = [], []
     for seed in range(de_runs):
         t = time.perf_counter()
-        res = differential_evolution(_penalized(problem), [(-span, span)] * problem.n_free, seed=seed, tol=1e-10,
-                                     maxiter=300 if quick else 1000, polish=False)
+        res = differential_evolution(
+            _penalized(problem),
+            [(-span, span)] * problem.n_free,
+            seed=seed,
+            tol=1e-10,
+            maxiter=300 if quick else 1000,
+            polish=False,
+        )
         de_times.append(time.perf_counter() - t)
         de_objs.append(float(np.linalg.norm(problem.forces(res.x))) if constraint_ok(problem, res.x) else math.inf)
     base_us = float(np.median(de_times) * 1e6)
@@ -84,7 +100,9 @@ def bench_optimizer(quick: bool) -> dict:
     # A batch of task wrenches around w_d.
     n_batch = 2000 if quick else 10000
     rng = np.random.default_rng(0)
-    W = w[None] * rng.uniform(0.6, 1.3, size=(n_batch, 1)) + rng.normal(size=(n_batch, 6)) * np.array([3, 3, 3, 0.02, 0.02, 0.02])
+    W = w[None] * rng.uniform(0.6, 1.3, size=(n_batch, 1)) + rng.normal(size=(n_batch, 6)) * np.array(
+        [3, 3, 3, 0.02, 0.02, 0.02]
+    )
     batch = compiled.solve_batch(W)
     check = rng.choice(n_batch, size=20 if quick else 100, replace=False)
     errs = []
@@ -128,13 +146,12 @@ def constraint_ok(problem, v, tol: float = 1e-6) -> bool:
 
 
 def random_grasp(n: int, rng: np.random.Generator, radius: float = 0.011):
-    """n contacts spread round a beam section and along its axis, a random hand of n + 2 joints."""
-    angles = np.sort(rng.uniform(0, 2 * np.pi, n)) + np.linspace(0, 2 * np.pi, n, endpoint=False) * 0
+    """N contacts spread round a beam section and along its axis, a random hand of n + 2 joints."""
     angles = np.linspace(0, 2 * np.pi, n, endpoint=False) + rng.uniform(-0.2, 0.2, n)
     zs = rng.uniform(-0.01, 0.01, n)
     contacts = [
         make_contact([radius * math.cos(a), radius * math.sin(a), z], [-math.cos(a), -math.sin(a), 0.0], i, f"c{i + 1}")
-        for i, (a, z) in enumerate(zip(angles, zs))
+        for i, (a, z) in enumerate(zip(angles, zs, strict=False))
     ]
     J = rng.normal(scale=0.02, size=(3 * n, n + 2))
     return analyze_grasp(contacts, J)
@@ -144,7 +161,7 @@ def bench_scaling(quick: bool) -> list[dict]:
     """Optimization time against the number of contacts (random hands)."""
     rng = np.random.default_rng(1)
     out = []
-    for n in ((3, 6, 12) if quick else (3, 6, 12, 20, 30)):
+    for n in (3, 6, 12) if quick else (3, 6, 12, 20, 30):
         g = random_grasp(n, rng)
         lim = ContactLimits.uniform(n, 1000.0, 1.0, 1.0)
         w = np.array([0.0, 20.0, 0.0, 0.0, 0.0, 0.05])
@@ -154,7 +171,7 @@ def bench_scaling(quick: bool) -> list[dict]:
         except InfeasibleError:
             problem = build_force_problem(g, w, lim, "internal")
         try:
-            t = _timed(lambda: solve_force_problem(problem, diagnose=False), 5 if quick else 30)
+            t = _timed(lambda p=problem: solve_force_problem(p, diagnose=False), 5 if quick else 30)
             t.pop("_out")
             out.append({"contacts": n, "free_dim": problem.n_free, **t, "feasible": True})
         except InfeasibleError:
@@ -170,7 +187,7 @@ def bench_rollout(quick: bool) -> dict:
     base = load_scenario("paper")
     ei = base.beam.bending_stiffness_n_m2
     rows = []
-    for n in ((12, 22) if quick else (12, 22, 42, 82)):
+    for n in (12, 22) if quick else (12, 22, 42, 82):
         scn = dataclasses.replace(base, simulation=dataclasses.replace(base.simulation, vertices=n))
         err = load_beam_end(build_beam(scn), 1500, force_n=1.0)["deflection_m"] / (0.4**3 / (3 * ei)) - 1
         if quick:
@@ -179,32 +196,47 @@ def bench_rollout(quick: bool) -> dict:
         t = time.perf_counter()
         res = run_rollout(plan)
         wall = time.perf_counter() - t
-        rows.append({"vertices": n, "beam_error": float(err), "simulated_s": float(res.timeseries["time_s"][-1]),
-                     "wall_s": wall, "real_time_factor": float(res.timeseries["time_s"][-1]) / wall,
-                     "steps_per_s": res.steps / wall})
+        rows.append(
+            {
+                "vertices": n,
+                "beam_error": float(err),
+                "simulated_s": float(res.timeseries["time_s"][-1]),
+                "wall_s": wall,
+                "real_time_factor": float(res.timeseries["time_s"][-1]) / wall,
+                "steps_per_s": res.steps / wall,
+            }
+        )
     default = next((r for r in rows if r["vertices"] == base.simulation.vertices), rows[-1])
     run_wall = None
     if not quick:
         with tempfile.TemporaryDirectory() as tmp:
             t = time.perf_counter()
-            subprocess.run([sys.executable, "-m", "yieldgrasp.cli", "run", "--out", os.path.join(tmp, "r"), "--no-progress"],
-                           check=False, capture_output=True)
+            subprocess.run(
+                [sys.executable, "-m", "yieldgrasp.cli", "run", "--out", os.path.join(tmp, "r"), "--no-progress"],
+                check=False,
+                capture_output=True,
+            )
             run_wall = time.perf_counter() - t
-    return {"resolutions": rows, "real_time_factor": default["real_time_factor"], "default_vertices": default["vertices"],
-            "default_beam_error": default["beam_error"], "wall_s": run_wall if run_wall is not None else default["wall_s"],
-            "wall_s_is": "the default 'yieldgrasp run' as a subprocess" if run_wall is not None else "the rollout alone"}
+    return {
+        "resolutions": rows,
+        "real_time_factor": default["real_time_factor"],
+        "default_vertices": default["vertices"],
+        "default_beam_error": default["beam_error"],
+        "wall_s": run_wall if run_wall is not None else default["wall_s"],
+        "wall_s_is": "the default 'yieldgrasp run' as a subprocess" if run_wall is not None else "the rollout alone",
+    }
 
 
 def bench_render(quick: bool) -> dict:
     """Frames per second per camera and option set."""
+    import mujoco
+
     from yieldgrasp.cli import render_meta
     from yieldgrasp.exceptions import RenderError
     from yieldgrasp.model import build_scene
     from yieldgrasp.render import render_frames, run_from_parts
     from yieldgrasp.report import analysis_report
     from yieldgrasp.rollout import run_rollout
-
-    import mujoco
 
     scn = load_scenario("paper")
     scn = dataclasses.replace(scn, simulation=dataclasses.replace(scn.simulation, hold_s=0.2, max_hold_s=0.2))
@@ -221,9 +253,19 @@ def bench_render(quick: bool) -> dict:
         for cam in ("side", "closeup"):
             for shadows in (False, True):
                 t = time.perf_counter()
-                n = sum(1 for _ in render_frames(run, cam, frames=frames, width=size[0], height=size[1], shadows=shadows))
-                rows.append({"camera": cam, "shadows": shadows, "width": size[0], "height": size[1], "frames": n,
-                             "fps": n / (time.perf_counter() - t)})
+                n = sum(
+                    1 for _ in render_frames(run, cam, frames=frames, width=size[0], height=size[1], shadows=shadows)
+                )
+                rows.append(
+                    {
+                        "camera": cam,
+                        "shadows": shadows,
+                        "width": size[0],
+                        "height": size[1],
+                        "frames": n,
+                        "fps": n / (time.perf_counter() - t),
+                    }
+                )
     except RenderError as exc:
         return {"fps": None, "error": str(exc)}
     fps = min(r["fps"] for r in rows if not r["shadows"])
@@ -234,8 +276,12 @@ def run_bench(quick: bool = False) -> dict:
     """Every benchmark, one process, one run."""
     t0 = time.perf_counter()
     out = {
-        "machine": {"python": platform.python_version(), "platform": platform.platform(), "cpus": os.cpu_count(),
-                    "processor": platform.processor() or platform.machine()},
+        "machine": {
+            "python": platform.python_version(),
+            "platform": platform.platform(),
+            "cpus": os.cpu_count(),
+            "processor": platform.processor() or platform.machine(),
+        },
         "quick": quick,
         "optimizer": bench_optimizer(quick),
         "scaling": {"contacts": bench_scaling(quick)},
@@ -249,29 +295,46 @@ def run_bench(quick: bool = False) -> dict:
 def format_bench(r: dict) -> str:
     """A readable summary of :func:`run_bench`'s result."""
     o = r["optimizer"]
-    lines = [f"machine    {r['machine']['platform']}, {r['machine']['cpus']} CPUs, Python {r['machine']['python']}"
-             + ("  (quick)" if r["quick"] else ""), "optimizer  " + o["problem"]]
+    lines = [
+        f"machine    {r['machine']['platform']}, {r['machine']['cpus']} CPUs, Python {r['machine']['python']}"
+        + ("  (quick)" if r["quick"] else ""),
+        "optimizer  " + o["problem"],
+    ]
     for name, p in o["paths"].items():
-        lines.append(f"           {name:42s} median {p['median_us']:9.1f} us  (min {p['min_us']:.1f}, max {p['max_us']:.1f})"
-                     f"  ||f|| = {p['objective_n']:.6f} N")
-    lines.append(f"           {o['baseline']}: median {o['baseline_median_us'] / 1e6:.3f} s, ||f|| = {o['baseline_objective_n']:.6f} N")
-    lines.append(f"           speed-up {o['speedup']:.0f}x, objective gap of the baseline {100 * o['objective_gap']:.4f} %"
-                 f" (paper's GA: {o['paper_ga_s']} s, ||f|| = {o['paper_ga_objective_n']} N)")
-    lines.append(f"           batch of {o['batch_size']}: {o['batch_per_s']:.0f} solves/s ({o['batch_clarabel_solves']} Clarabel"
-                 f" solves, max KKT residual {o['batch_max_kkt_residual']:.1e}, max error vs Clarabel "
-                 f"{o['batch_max_relative_error_vs_clarabel']:.1e})")
+        lines.append(
+            f"           {name:42s} median {p['median_us']:9.1f} us  (min {p['min_us']:.1f}, max {p['max_us']:.1f})"
+            f"  ||f|| = {p['objective_n']:.6f} N"
+        )
+    lines.append(
+        f"           {o['baseline']}: median {o['baseline_median_us'] / 1e6:.3f} s, ||f|| = {o['baseline_objective_n']:.6f} N"
+    )
+    lines.append(
+        f"           speed-up {o['speedup']:.0f}x, objective gap of the baseline {100 * o['objective_gap']:.4f} %"
+        f" (paper's GA: {o['paper_ga_s']} s, ||f|| = {o['paper_ga_objective_n']} N)"
+    )
+    lines.append(
+        f"           batch of {o['batch_size']}: {o['batch_per_s']:.0f} solves/s ({o['batch_clarabel_solves']} Clarabel"
+        f" solves, max KKT residual {o['batch_max_kkt_residual']:.1e}, max error vs Clarabel "
+        f"{o['batch_max_relative_error_vs_clarabel']:.1e})"
+    )
     for s in r["scaling"]["contacts"]:
-        lines.append(f"scaling    {s['contacts']:3d} contacts (e = {s['free_dim']:2d}): "
-                     + (f"median {s['median_us']:.0f} us" if s.get("feasible") else "infeasible"))
+        lines.append(
+            f"scaling    {s['contacts']:3d} contacts (e = {s['free_dim']:2d}): "
+            + (f"median {s['median_us']:.0f} us" if s.get("feasible") else "infeasible")
+        )
     ro = r["rollout"]
     for row in ro["resolutions"]:
-        lines.append(f"rollout    {row['vertices']:3d} vertices: beam error {100 * row['beam_error']:+.3f} %, "
-                     f"{row['real_time_factor']:.2f} x real time, {row['steps_per_s']:.0f} steps/s")
+        lines.append(
+            f"rollout    {row['vertices']:3d} vertices: beam error {100 * row['beam_error']:+.3f} %, "
+            f"{row['real_time_factor']:.2f} x real time, {row['steps_per_s']:.0f} steps/s"
+        )
     lines.append(f"           wall time {ro['wall_s']:.2f} s ({ro['wall_s_is']})")
     rd = r["render"]
     for row in rd.get("runs", []):
-        lines.append(f"render     {row['camera']:8s} shadows {'on ' if row['shadows'] else 'off'} {row['width']}x{row['height']}: "
-                     f"{row['fps']:.1f} frames/s")
+        lines.append(
+            f"render     {row['camera']:8s} shadows {'on ' if row['shadows'] else 'off'} {row['width']}x{row['height']}: "
+            f"{row['fps']:.1f} frames/s"
+        )
     if rd.get("error"):
         lines.append(f"render     unavailable: {rd['error']}")
     lines.append(f"total      {r['total_s']:.1f} s")

@@ -95,13 +95,36 @@ def _videos(run, folder, args, out) -> list[dict]:
 
     stats = []
     for cam in CAMERAS:
-        stats.append(render_video(run, folder.path(f"video_{cam}.mp4"), cam, args.fps, args.width, args.height,
-                                  args.shadows, speed=args.speed))
+        stats.append(
+            render_video(
+                run,
+                folder.path(f"video_{cam}.mp4"),
+                cam,
+                args.fps,
+                args.width,
+                args.height,
+                args.shadows,
+                speed=args.speed,
+            )
+        )
         if args.gif:
-            stats.append(render_video(run, folder.path(f"video_{cam}.gif"), cam, min(args.fps, 15.0),
-                                      min(args.width, 480), min(args.height, 360), False, speed=args.speed))
+            stats.append(
+                render_video(
+                    run,
+                    folder.path(f"video_{cam}.gif"),
+                    cam,
+                    min(args.fps, 15.0),
+                    min(args.width, 480),
+                    min(args.height, 360),
+                    False,
+                    speed=args.speed,
+                )
+            )
     for s in stats:
-        print(f"video      {Path(s['path']).name}: {s['frames']} frames, {s['render_fps']:.1f} frames/s rendered", file=out)
+        print(
+            f"video      {Path(s['path']).name}: {s['frames']} frames, {s['render_fps']:.1f} frames/s rendered",
+            file=out,
+        )
     return stats
 
 
@@ -111,7 +134,14 @@ def _cmd_run(args) -> int:
     from yieldgrasp.model import build_scene
     from yieldgrasp.plan import make_plan
     from yieldgrasp.plots import plot_meta, save_plots
-    from yieldgrasp.report import RunFolder, analysis_report, checks_table, markdown_report, rollout_report, text_summary
+    from yieldgrasp.report import (
+        RunFolder,
+        analysis_report,
+        checks_table,
+        markdown_report,
+        rollout_report,
+        text_summary,
+    )
     from yieldgrasp.rollout import run_rollout
     from yieldgrasp.scenario import load_scenario
 
@@ -156,7 +186,9 @@ def _cmd_run(args) -> int:
     print(checks_table(report["rollout"]))
     if snapshot_note:
         print(snapshot_note)
-    print(f"wrote {final}/ (report.json, report.md, scene.xml, timeseries.npz, plots{', videos' if args.video else ''})")
+    print(
+        f"wrote {final}/ (report.json, report.md, scene.xml, timeseries.npz, plots{', videos' if args.video else ''})"
+    )
     return 0 if report["rollout"]["passed"] else 1
 
 
@@ -199,7 +231,9 @@ def _video_args(p: argparse.ArgumentParser) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser."""
-    p = argparse.ArgumentParser(prog="yieldgrasp", description="Plan a grasp that breaks a beam, and prove it in MuJoCo.")
+    p = argparse.ArgumentParser(
+        prog="yieldgrasp", description="Plan a grasp that breaks a beam, and prove it in MuJoCo."
+    )
     sub = p.add_subparsers(dest="command", required=True)
     s = sub.add_parser("scenario", help="list packaged scenarios, or print one's TOML to copy and edit")
     s.add_argument("name", nargs="?")
@@ -251,4 +285,3 @@ def main(argv: list[str] | None = None) -> int:
 
 if __name__ == "__main__":
     raise SystemExit(main())
-

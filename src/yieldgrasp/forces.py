@@ -17,13 +17,14 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from dataclasses import dataclass, field, replace
 
 import clarabel
 import numpy as np
 import scipy.sparse as sp
 
-from yieldgrasp.exceptions import InfeasibleError, SolverError
+from yieldgrasp.exceptions import GeometryError, InfeasibleError, SolverError
 from yieldgrasp.grasp import GraspAnalysis
 
 #: Constraint kinds in the order they are reported.
@@ -47,7 +48,9 @@ class ContactLimits:
     friction_margin: float = 0.0
 
     @staticmethod
-    def uniform(n: int, max_force_n: float, min_normal_force_n: float, friction_coefficient: float, friction_margin: float = 0.0) -> ContactLimits:
+    def uniform(
+        n: int, max_force_n: float, min_normal_force_n: float, friction_coefficient: float, friction_margin: float = 0.0
+    ) -> ContactLimits:
         """The same limits at every one of n contacts."""
         return ContactLimits(
             max_force_n=np.full(n, float(max_force_n)),
@@ -84,7 +87,7 @@ class ForceProblem:
 
     @property
     def n_contacts(self) -> int:
-        """n."""
+        """N."""
         return self.particular.size // 3
 
     @property
@@ -97,7 +100,9 @@ class ForceProblem:
         return self.particular + self.basis @ np.asarray(free_vector, dtype=float)
 
 
-def build_force_problem(grasp: GraspAnalysis, wrench: np.ndarray, limits: ContactLimits, subspace: str = "active") -> ForceProblem:
+def build_force_problem(
+    grasp: GraspAnalysis, wrench: np.ndarray, limits: ContactLimits, subspace: str = "active"
+) -> ForceProblem:
     """Build the optimization of eq. (15)-(19) for a task wrench.
 
     Args:
@@ -113,9 +118,25 @@ def build_force_problem(grasp: GraspAnalysis, wrench: np.ndarray, limits: Contac
         raise ValueError(f"subspace must be 'active' or 'internal', got {subspace!r}")
     w = np.asarray(wrench, dtype=float).reshape(6)
     basis = grasp.B if subspace == "active" else grasp.A
+    f0 = grasp.particular_force(w)
+    residual = grasp.G @ f0 + w
+    if np.linalg.norm(residual) > 1e-9 * max(1.0, float(np.linalg.norm(w))):
+        raise GeometryError(
+            f"the contacts cannot resist the task wrench: rank G = {grasp.grasp_rank} < 6 and the wrench component "
+            f"{np.round(-residual, 9).tolist()} lies outside the span of the contact forces; add or move contacts "
+            "(or remove that component from the wrench)"
+        )
+    if basis.shape[1] == 0 and subspace == "active" and grasp.internal_dim > 0:
+        margins = constraint_margins(f0, limits)
+        if min(float(np.min(m)) for m in margins.values()) < 0:
+            raise GeometryError(
+                f"the hand Jacobian cannot produce any active internal force (e = 0 of g = {grasp.internal_dim} "
+                "internal forces), and the wrench alone violates the contact constraints; add joints or move the "
+                "contacts to links the joints can press"
+            )
     return ForceProblem(
         basis=basis,
-        particular=grasp.particular_force(w),
+        particular=f0,
         wrench=w,
         limits=limits,
         subspace=subspace,
@@ -141,7 +162,9 @@ class ConicForm:
     blocks: tuple[tuple[str, int, int, int], ...]
 
 
-def conic_form(problem: ForceProblem, particular: np.ndarray | None = None, extra_columns: np.ndarray | None = None) -> ConicForm:
+def conic_form(
+    problem: ForceProblem, particular: np.ndarray | None = None, extra_columns: np.ndarray | None = None
+) -> ConicForm:
     """Clarabel data for the problem: the objective ``1/2 ||f||^2`` and the three cones of each contact.
 
     Args:
@@ -251,7 +274,9 @@ def _activity_tolerance(limits: ContactLimits) -> float:
     return 1e-6 * scale
 
 
-def _finish(problem: ForceProblem, solver: str, status: str, v: np.ndarray, cert: dict, t: float, iters: int) -> ForceSolution:
+def _finish(
+    problem: ForceProblem, solver: str, status: str, v: np.ndarray, cert: dict, t: float, iters: int
+) -> ForceSolution:
     f = problem.forces(v)
     margins = constraint_margins(f, problem.limits)
     tol = _activity_tolerance(problem.limits)
@@ -312,13 +337,21 @@ def _kkt_certificate(form: ConicForm, x: np.ndarray, z: np.ndarray, s: np.ndarra
 
 def _subset_feasible(form: ConicForm, keep: list[int]) -> bool:
     """Feasibility of the constraint blocks ``keep`` of a conic form (objective dropped)."""
-    rows = np.concatenate([np.arange(form.blocks[k][2], form.blocks[k][2] + form.blocks[k][3]) for k in keep]) if keep else np.zeros(0, int)
+    rows = (
+        np.concatenate([np.arange(form.blocks[k][2], form.blocks[k][2] + form.blocks[k][3]) for k in keep])
+        if keep
+        else np.zeros(0, int)
+    )
     if rows.size == 0:
         return True
     k = form.P.shape[0]
     res = clarabel.DefaultSolver(
-        sp.csc_matrix((k, k)), np.zeros(k), sp.csc_matrix(form.A[rows]), form.b[rows],
-        [form.cones[i] for i in keep], _clarabel_settings(1e-8),
+        sp.csc_matrix((k, k)),
+        np.zeros(k),
+        sp.csc_matrix(form.A[rows]),
+        form.b[rows],
+        [form.cones[i] for i in keep],
+        _clarabel_settings(1e-8),
     ).solve()
     return str(res.status) in ("Solved", "AlmostSolved")
 
@@ -337,7 +370,9 @@ def irreducible_conflict(form: ConicForm, names: tuple[str, ...]) -> list[str]:
     return [f"{form.blocks[k][0]}:{names[form.blocks[k][1]]}" for k in keep]
 
 
-def solve_force_problem(problem: ForceProblem, solver: str = "clarabel", diagnose: bool = True, **options) -> ForceSolution:
+def solve_force_problem(
+    problem: ForceProblem, solver: str = "clarabel", diagnose: bool = True, **options
+) -> ForceSolution:
     """Solve a grasp force problem.
 
     Args:
@@ -424,7 +459,18 @@ def _solve_osqp(problem: ForceProblem, diagnose: bool, facets: int = 8, refineme
     for _ in range(refinements + 1):
         P, q, G_in, h = qp_form(problem, facets, offsets)
         qp = Problem(sp.csc_matrix(P), q, sp.csc_matrix(G_in), h)
-        sol = solve_problem(qp, solver="osqp", eps_abs=1e-10, eps_rel=1e-10, max_iter=200000, polishing=True, verbose=False, raise_error=False)
+        with warnings.catch_warnings():  # qpsolvers warns on infeasibility, which is handled below
+            warnings.simplefilter("ignore", UserWarning)
+            sol = solve_problem(
+                qp,
+                solver="osqp",
+                eps_abs=1e-10,
+                eps_rel=1e-10,
+                max_iter=200000,
+                polishing=True,
+                verbose=False,
+                raise_error=False,
+            )
         info = sol.extras.get("info") if sol.extras else None
         status = str(getattr(info, "status", "solved" if sol.found else "failed"))
         iters += int(getattr(info, "iter", 0) or 0)
@@ -444,7 +490,10 @@ def _solve_osqp(problem: ForceProblem, diagnose: bool, facets: int = 8, refineme
         res = _run_clarabel(form)
         if "Infeasible" in str(res.status):
             raise _infeasible(problem, form, np.array(res.z), diagnose)
-        raise SolverError(f"OSQP stopped with status {status} on the grasp force problem")
+        raise SolverError(
+            f"OSQP stopped with status {status}, but the exact cone problem is feasible: the inscribed friction "
+            f"polygon ({facets} facets) is too tight here; use solver 'clarabel' or more facets"
+        )
     f = problem.forces(best)
     margins = constraint_margins(f, problem.limits)
     cert = {"min_margin_n": float(min(np.min(m) for m in margins.values())), "facets": float(facets)}
@@ -452,7 +501,7 @@ def _solve_osqp(problem: ForceProblem, diagnose: bool, facets: int = 8, refineme
 
 
 def joint_torques(J: np.ndarray, forces: np.ndarray) -> np.ndarray:
-    """tau = J^T f (N*m), shape (n_q,).
+    """Tau = J^T f (N*m), shape (n_q,).
 
     f is the force the hand applies to the object in the contact frames and J maps joint rates to the
     velocity of the hand's contact points, so positive torque closes the finger (paper Sec. III-B: tau_hand).
@@ -473,6 +522,7 @@ def min_friction_coefficient(problem: ForceProblem, upper: float = 100.0, rel_to
     Friction enters as ``|f_t| <= mu f_n``, bilinear in (mu, f): the feasible set grows with mu, so bisection on
     a sequence of convex feasibility problems finds the threshold.
     """
+
     def with_mu(mu: float) -> ForceProblem:
         lim = replace(problem.limits, friction_coefficient=np.full(problem.n_contacts, mu), friction_margin=0.0)
         return replace(problem, limits=lim)

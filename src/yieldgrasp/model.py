@@ -141,7 +141,7 @@ def _edit_finger(spec: mujoco.MjSpec, scenario: Scenario, servo: np.ndarray, tor
     # The close-up camera rides on the hand base, beyond the beam's end, looking back along the axis.
     reach = 2.2 * max(sum(finger.link_lengths_m) / 2, scenario.beam.section.characteristic_radius_m)
     spec.camera("closeup").pos = [0.0, 0.0, 1.8 * reach]
-    for k, d in zip(scenario.contact_links, scenario.contact_distances_m):
+    for k, d in zip(scenario.contact_links, scenario.contact_distances_m, strict=False):
         spec.site(f"contact{k + 1}").pos = [d, 0.0, 0.0]
 
 
@@ -167,23 +167,43 @@ def _add_world(spec: mujoco.MjSpec, scenario: Scenario) -> None:
     spec.visual.map.force = 0.002
     spec.visual.scale.forcewidth = 0.004
     spec.add_texture(
-        name="skybox", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX, builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
-        rgb1=[0.3, 0.5, 0.7], rgb2=[0.0, 0.0, 0.0], width=512, height=3072,
+        name="skybox",
+        type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
+        builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
+        rgb1=[0.3, 0.5, 0.7],
+        rgb2=[0.0, 0.0, 0.0],
+        width=512,
+        height=3072,
     )
     spec.add_texture(
-        name="groundplane", type=mujoco.mjtTexture.mjTEXTURE_2D, builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
-        mark=mujoco.mjtMark.mjMARK_EDGE, rgb1=[0.2, 0.3, 0.4], rgb2=[0.1, 0.2, 0.3], markrgb=[0.8, 0.8, 0.8],
-        width=300, height=300,
+        name="groundplane",
+        type=mujoco.mjtTexture.mjTEXTURE_2D,
+        builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
+        mark=mujoco.mjtMark.mjMARK_EDGE,
+        rgb1=[0.2, 0.3, 0.4],
+        rgb2=[0.1, 0.2, 0.3],
+        markrgb=[0.8, 0.8, 0.8],
+        width=300,
+        height=300,
     )
     mat = spec.add_material(name="groundplane", texuniform=True, texrepeat=[5, 5], reflectance=0.2)
     mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "groundplane"
     world = spec.worldbody
-    world.add_light(pos=[length / 2, -1.5 * length, 2 * length], dir=[0, 0.6, -0.8], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
-    world.add_geom(
-        name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, pos=[0, 0, -0.9 * length], size=[0, 0, 0.05],
-        material="groundplane", contype=0, conaffinity=0,
+    world.add_light(
+        pos=[length / 2, -1.5 * length, 2 * length], dir=[0, 0.6, -0.8], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL
     )
-    world.add_camera(name="side", pos=[0.55 * length, -2.2 * length, -0.25 * length], xyaxes=[1, 0, 0, 0, 0, 1], fovy=45)
+    world.add_geom(
+        name="floor",
+        type=mujoco.mjtGeom.mjGEOM_PLANE,
+        pos=[0, 0, -0.9 * length],
+        size=[0, 0, 0.05],
+        material="groundplane",
+        contype=0,
+        conaffinity=0,
+    )
+    world.add_camera(
+        name="side", pos=[0.55 * length, -2.2 * length, -0.25 * length], xyaxes=[1, 0, 0, 0, 0, 1], fovy=45
+    )
 
 
 @dataclass(frozen=True)
@@ -219,7 +239,9 @@ class SceneModel:
     key_closed: int
 
 
-def build_scene(scenario: Scenario, torque_limit_n_m: float = 10.0, J: np.ndarray | None = None, G: np.ndarray | None = None) -> SceneModel:
+def build_scene(
+    scenario: Scenario, torque_limit_n_m: float = 10.0, J: np.ndarray | None = None, G: np.ndarray | None = None
+) -> SceneModel:
     """Build, compile and index the scene for a scenario.
 
     Args:
@@ -324,8 +346,9 @@ def build_beam(scenario: Scenario) -> SceneModel:
     )
 
 
-def load_beam_end(scene: SceneModel, steps: int, force_n: float = 0.0, torque_n_m: float = 0.0,
-                  load: str = "dead") -> dict:
+def load_beam_end(
+    scene: SceneModel, steps: int, force_n: float = 0.0, torque_n_m: float = 0.0, load: str = "dead"
+) -> dict:
     """Load the rod's end with a transverse force (world -z) and a torque about its axis, ramped, then settle.
 
     The force is split between the two vertices of the last edge, so its resultant acts at the edge's centre, the

@@ -100,7 +100,9 @@ class SceneRenderer:
         try:
             self.renderer = mujoco.Renderer(model, height=height, width=width)
         except Exception as exc:  # the GL stack fails in many ways (ctypes, EGL, OSMesa)
-            raise RenderError(f"cannot create an off-screen GL context with MUJOCO_GL={_gl.BACKEND}: {exc}; {INSTALL_HINT}") from None
+            raise RenderError(
+                f"cannot create an off-screen GL context with MUJOCO_GL={_gl.BACKEND}: {exc}; {INSTALL_HINT}"
+            ) from None
         self.width, self.height = width, height
         self.shadows = shadows
         self.limits = limits or {}
@@ -119,7 +121,14 @@ class SceneRenderer:
         if scene.ngeom >= scene.maxgeom:
             return None
         g = scene.geoms[scene.ngeom]
-        mujoco.mjv_initGeom(g, gtype, np.asarray(size, float), np.asarray(pos, float), np.asarray(mat, float).ravel(), np.asarray(rgba, np.float32))
+        mujoco.mjv_initGeom(
+            g,
+            gtype,
+            np.asarray(size, float),
+            np.asarray(pos, float),
+            np.asarray(mat, float).ravel(),
+            np.asarray(rgba, np.float32),
+        )
         scene.ngeom += 1
         return g
 
@@ -152,18 +161,30 @@ class SceneRenderer:
         ratios[0] = ratios[1]
         ratios[-1] = 0.0
         for i in range(vnum - 1):
-            self._connector(scene, mujoco.mjtGeom.mjGEOM_CAPSULE, radius, verts[i], verts[i + 1],
-                            stress_colour(0.5 * (ratios[i] + ratios[i + 1])))
+            self._connector(
+                scene,
+                mujoco.mjtGeom.mjGEOM_CAPSULE,
+                radius,
+                verts[i],
+                verts[i + 1],
+                stress_colour(0.5 * (ratios[i] + ratios[i + 1])),
+            )
 
     def _draw_contacts(self, scene, frame: FrameData, camera: str):
         mujoco = self.mujoco
         scale = ARROW_SCALE_M_PER_N[camera]
-        for f, p, n, mu in zip(frame.forces_world_n, frame.points_world_m, frame.normals_world, frame.friction):
+        for f, p, n, mu in zip(frame.forces_world_n, frame.points_world_m, frame.normals_world, frame.friction, strict=False):
             if not np.all(np.isfinite(p)) or np.linalg.norm(f) < 1e-6:
                 continue
             tail = p - f * scale
-            self._connector(scene, mujoco.mjtGeom.mjGEOM_ARROW, 0.0012 if camera == "closeup" else 0.002, tail, p,
-                            [1.0, 0.2, 0.8, 1.0])
+            self._connector(
+                scene,
+                mujoco.mjtGeom.mjGEOM_ARROW,
+                0.0012 if camera == "closeup" else 0.002,
+                tail,
+                p,
+                [1.0, 0.2, 0.8, 1.0],
+            )
             if camera != "closeup":
                 continue
             # Friction cone: generators at atan(mu) around the normal, half as long as the normal force's arrow.
@@ -175,8 +196,14 @@ class SceneRenderer:
             for k in range(8):
                 ang = 2 * math.pi * k / 8
                 d = math.cos(half) * n + math.sin(half) * (math.cos(ang) * t1 + math.sin(ang) * t2)
-                self._connector(scene, mujoco.mjtGeom.mjGEOM_LINE, 1.5, p, p - d * length / max(math.cos(half), 1e-6),
-                                [0.3, 1.0, 1.0, 0.6])
+                self._connector(
+                    scene,
+                    mujoco.mjtGeom.mjGEOM_LINE,
+                    1.5,
+                    p,
+                    p - d * length / max(math.cos(half), 1e-6),
+                    [0.3, 1.0, 1.0, 0.6],
+                )
 
     def _draw_limits(self, scene, data, camera: str):
         mujoco = self.mujoco
@@ -184,7 +211,9 @@ class SceneRenderer:
         if camera == "side" and "max_deflection_m" in lim:
             x = lim["station_m"]
             y = lim["max_deflection_m"]
-            self._add(scene, mujoco.mjtGeom.mjGEOM_BOX, [0.05, 0.04, 0.0008], [x, 0.0, -y], np.eye(3), [1.0, 0.3, 0.2, 0.45])
+            self._add(
+                scene, mujoco.mjtGeom.mjGEOM_BOX, [0.05, 0.04, 0.0008], [x, 0.0, -y], np.eye(3), [1.0, 0.3, 0.2, 0.45]
+            )
         if camera == "closeup" and "max_twist_rad" in lim and "palm_body" in lim:
             o = data.xpos[lim["palm_body"]]
             R = data.xmat[lim["palm_body"]].reshape(3, 3)
@@ -214,11 +243,14 @@ class SceneRenderer:
             self._draw_contacts(scene, frame, camera)
         pixels = r.render()
         if frame is not None:
-            pixels = overlay_text(pixels, [
-                f"t = {frame.time_s:5.2f} s   load {100 * frame.load_fraction:5.1f} %   [{camera}]",
-                f"deflection {frame.deflection_m * 100:6.2f} cm   twist {math.degrees(frame.twist_rad):6.3f} deg",
-                frame.worst,
-            ])
+            pixels = overlay_text(
+                pixels,
+                [
+                    f"t = {frame.time_s:5.2f} s   load {100 * frame.load_fraction:5.1f} %   [{camera}]",
+                    f"deflection {frame.deflection_m * 100:6.2f} cm   twist {math.degrees(frame.twist_rad):6.3f} deg",
+                    frame.worst,
+                ],
+            )
         return pixels
 
 
@@ -282,7 +314,9 @@ def worst_check_text(run: dict, index: int) -> str:
     ]
     if held.any():
         fmin = float(np.min(f[held][..., 0]))
-        cands.append(("min normal (hold)", fmin, lim["min_normal_force_n"], lim["min_normal_force_n"] / max(fmin, 1e-9)))
+        cands.append(
+            ("min normal (hold)", fmin, lim["min_normal_force_n"], lim["min_normal_force_n"] / max(fmin, 1e-9))
+        )
     name, value, limit, _ = max(cands, key=lambda c: c[3] if c[3] is not None else (c[1] / c[2] if c[2] else 0.0))
     bad = value < limit * (1 - 1e-3) if name.startswith("min normal") else value > limit * (1 + 1e-3)
     flag = "OVER" if bad else "ok"
@@ -333,15 +367,24 @@ def run_from_parts(model, ts: dict, report: dict) -> dict:
     }
 
 
-def render_frames(run: dict, camera: str, fps: float = 30.0, width: int = 640, height: int = 480,
-                  shadows: bool = False, frames: int | None = None, speed: float = 1.0):
+def render_frames(
+    run: dict,
+    camera: str,
+    fps: float = 30.0,
+    width: int = 640,
+    height: int = 480,
+    shadows: bool = False,
+    frames: int | None = None,
+    speed: float = 1.0,
+):
     """Yield rendered frames of a run for one camera, ``fps`` frames per simulated second / ``speed``.
 
     Args:
         run: From :func:`load_run` or :func:`run_from_parts`.
         camera: ``side`` or ``closeup``.
         fps: Frames per second of the video.
-        width, height: Pixels.
+        width: Frame width in pixels.
+        height: Frame height in pixels.
         shadows: Render shadows.
         frames: Exact number of frames to render (spread over the run); default from fps and speed.
         speed: Simulated seconds per video second.
@@ -369,8 +412,17 @@ def render_frames(run: dict, camera: str, fps: float = 30.0, width: int = 640, h
         sr.close()
 
 
-def render_video(run: dict, path: str | Path, camera: str, fps: float = 30.0, width: int = 640, height: int = 480,
-                 shadows: bool = False, frames: int | None = None, speed: float = 1.0) -> dict:
+def render_video(
+    run: dict,
+    path: str | Path,
+    camera: str,
+    fps: float = 30.0,
+    width: int = 640,
+    height: int = 480,
+    shadows: bool = False,
+    frames: int | None = None,
+    speed: float = 1.0,
+) -> dict:
     """Write one camera's video (mp4 as H.264 through imageio-ffmpeg, or .gif) and return its statistics."""
     import imageio.v2 as imageio
 
@@ -381,8 +433,15 @@ def render_video(run: dict, path: str | Path, camera: str, fps: float = 30.0, wi
         if path.suffix == ".gif":
             writer = imageio.get_writer(path, mode="I", duration=1.0 / fps, loop=0)
         else:
-            writer = imageio.get_writer(path, fps=fps, codec="libx264", quality=7, macro_block_size=16,
-                                        ffmpeg_log_level="error", pixelformat="yuv420p")
+            writer = imageio.get_writer(
+                path,
+                fps=fps,
+                codec="libx264",
+                quality=7,
+                macro_block_size=16,
+                ffmpeg_log_level="error",
+                pixelformat="yuv420p",
+            )
     except Exception as exc:  # imageio raises plain exceptions when ffmpeg is missing
         raise RenderError(f"cannot open a video writer for {path}: {exc}; pip install imageio-ffmpeg") from None
     try:
@@ -392,8 +451,16 @@ def render_video(run: dict, path: str | Path, camera: str, fps: float = 30.0, wi
     finally:
         writer.close()
     wall = time.perf_counter() - t0
-    return {"path": str(path), "camera": camera, "frames": count, "fps_written": fps, "wall_s": wall,
-            "render_fps": count / wall if wall > 0 else math.inf, "width": width, "height": height}
+    return {
+        "path": str(path),
+        "camera": camera,
+        "frames": count,
+        "fps_written": fps,
+        "wall_s": wall,
+        "render_fps": count / wall if wall > 0 else math.inf,
+        "width": width,
+        "height": height,
+    }
 
 
 def snapshot(run: dict, path: str | Path, index: int = -1, width: int = 960, height: int = 540) -> Path:

@@ -119,8 +119,14 @@ def analysis_report(plan: Plan) -> dict:
             "active_singular_values": g.active_singular_values,
             "rank_tolerance": g.rank_tolerance,
             "contacts": [
-                {"name": c.name, "link": c.link, "position_m": c.position_m, "normal": c.normal,
-                 "tangent1": c.tangent1, "tangent2": c.tangent2}
+                {
+                    "name": c.name,
+                    "link": c.link,
+                    "position_m": c.position_m,
+                    "normal": c.normal,
+                    "tangent1": c.tangent1,
+                    "tangent2": c.tangent2,
+                }
                 for c in g.contacts
             ],
         },
@@ -148,29 +154,31 @@ def rollout_report(result) -> dict:
     hold_end = float(ts["time_s"][-1])
     checks = [c.as_dict() for c in result.checks]
     grasp_checks = {"contact_maintained", "min_normal_force", "friction_ratio", "slip_speed"}
-    return _clean({
-        "passed": result.passed,
-        "grasp_holds": all(c.passed for c in result.checks if c.name in grasp_checks),
-        "checks": checks,
-        "tip_deflection_m": result.tip_deflection_m,
-        "tip_twist_deg": math.degrees(result.tip_twist_rad),
-        "tip_twist_rad": result.tip_twist_rad,
-        "max_friction_ratio": result.max_friction_ratio,
-        "max_slip_speed_m_s": result.max_slip_speed_m_s,
-        "min_normal_force_n": result.min_normal_force_n,
-        "root_safety_ratio": result.root_safety_ratio,
-        "root_moment_n_m": float(ts["root_moment_n_m"][-1]),
-        "load_mode": result.load_mode,
-        "final_contact_forces": ts["contact_force_n"][-1],
-        "force_split": result.force_split,
-        "simulated_s": hold_end,
-        "steps": result.steps,
-        "wall_s": result.wall_s,
-        "real_time_factor": result.real_time_factor,
-        "max_edge_strain": float(np.max(ts["edge_strain_max"])),
-        "max_penetration_m": float(np.max(ts["penetration_max_m"])),
-        "servo_torque_n_m": ts["servo_torque_n_m"][-1],
-    })
+    return _clean(
+        {
+            "passed": result.passed,
+            "grasp_holds": all(c.passed for c in result.checks if c.name in grasp_checks),
+            "checks": checks,
+            "tip_deflection_m": result.tip_deflection_m,
+            "tip_twist_deg": math.degrees(result.tip_twist_rad),
+            "tip_twist_rad": result.tip_twist_rad,
+            "max_friction_ratio": result.max_friction_ratio,
+            "max_slip_speed_m_s": result.max_slip_speed_m_s,
+            "min_normal_force_n": result.min_normal_force_n,
+            "root_safety_ratio": result.root_safety_ratio,
+            "root_moment_n_m": float(ts["root_moment_n_m"][-1]),
+            "load_mode": result.load_mode,
+            "final_contact_forces": ts["contact_force_n"][-1],
+            "force_split": result.force_split,
+            "simulated_s": hold_end,
+            "steps": result.steps,
+            "wall_s": result.wall_s,
+            "real_time_factor": result.real_time_factor,
+            "max_edge_strain": float(np.max(ts["edge_strain_max"])),
+            "max_penetration_m": float(np.max(ts["penetration_max_m"])),
+            "servo_torque_n_m": ts["servo_torque_n_m"][-1],
+        }
+    )
 
 
 def _fmt_vec(v, digits=4) -> str:
@@ -204,9 +212,13 @@ def text_summary(plan: Plan) -> str:
         f"grasp      {g.n_contacts} contacts, rank G = {g.grasp_rank}, internal g = {g.internal_dim}, active e = "
         f"{g.active_internal_dim}, passive {g.passive_internal_dim}"
     )
-    lines.append(f"forces     {sol.solver} {sol.status} in {sol.solve_time_s * 1e3:.3g} ms, ||f|| = {sol.norm:.6g} N, "
-                 f"duality gap {sol.certificate.get('duality_gap', float('nan')):.2e}")
-    lines.append("           contact   f_n        f_t1       f_t2       |f|      friction  margins (max, min_n, fric) N")
+    lines.append(
+        f"forces     {sol.solver} {sol.status} in {sol.solve_time_s * 1e3:.3g} ms, ||f|| = {sol.norm:.6g} N, "
+        f"duality gap {sol.certificate.get('duality_gap', float('nan')):.2e}"
+    )
+    lines.append(
+        "           contact   f_n        f_t1       f_t2       |f|      friction  margins (max, min_n, fric) N"
+    )
     for i, c in enumerate(g.contacts):
         f = sol.contact_forces[i]
         lines.append(
@@ -216,8 +228,9 @@ def text_summary(plan: Plan) -> str:
     lines.append(f"           active: {', '.join(sol.active) or 'none'}")
     lines.append(f"torques    tau = J^T f = {_fmt_vec(plan.torques_n_m)} N*m (positive closes)")
     qp = plan.forces_qp
-    lines.append(f"qp check   {qp.solver} ||f|| = {qp.norm:.6g} N (relative difference "
-                 f"{abs(qp.norm - sol.norm) / sol.norm:.1e})")
+    lines.append(
+        f"qp check   {qp.solver} ||f|| = {qp.norm:.6g} N (relative difference {abs(qp.norm - sol.norm) / sol.norm:.1e})"
+    )
     if plan.forces_internal is not None:
         lines.append(
             f"null(G)    over all internal forces ||f|| = {plan.forces_internal.norm:.6g} N: restricting to the "
@@ -241,21 +254,42 @@ def checks_table(rollout: dict) -> str:
 
 def markdown_report(plan: Plan, analysis: dict, rollout: dict | None, figures: list[str]) -> str:
     """The human summary ``report.md``."""
-    parts = [f"# yieldgrasp run: {plan.scenario.name}", "", plan.scenario.description, "", "## Plan", "", "```",
-             text_summary(plan), "```", ""]
+    parts = [
+        f"# yieldgrasp run: {plan.scenario.name}",
+        "",
+        plan.scenario.description,
+        "",
+        "## Plan",
+        "",
+        "```",
+        text_summary(plan),
+        "```",
+        "",
+    ]
     if rollout is not None:
-        parts += ["## MuJoCo rollout", "",
-                  f"Load mode {rollout['load_mode']}; {rollout['simulated_s']:.2f} s simulated in {rollout['wall_s']:.2f} s "
-                  f"({rollout['steps']} steps). Verdict: **{'passed' if rollout['passed'] else 'failed'}**; the grasp "
-                  f"{'holds' if rollout['grasp_holds'] else 'does not hold'} (contact, normal force, friction, slip).",
-                  "", "| check | value | limit | unit | result |", "|---|---|---|---|---|"]
+        parts += [
+            "## MuJoCo rollout",
+            "",
+            f"Load mode {rollout['load_mode']}; {rollout['simulated_s']:.2f} s simulated in {rollout['wall_s']:.2f} s "
+            f"({rollout['steps']} steps). Verdict: **{'passed' if rollout['passed'] else 'failed'}**; the grasp "
+            f"{'holds' if rollout['grasp_holds'] else 'does not hold'} (contact, normal force, friction, slip).",
+            "",
+            "| check | value | limit | unit | result |",
+            "|---|---|---|---|---|",
+        ]
         for c in rollout["checks"]:
-            parts.append(f"| {c['name']} | {c['value']:.5g} | {c['limit']:.5g} | {c['unit']} | "
-                         f"{'pass' if c['passed'] else '**FAIL**'} |")
+            parts.append(
+                f"| {c['name']} | {c['value']:.5g} | {c['limit']:.5g} | {c['unit']} | "
+                f"{'pass' if c['passed'] else '**FAIL**'} |"
+            )
         split = rollout["force_split"]
-        parts += ["", f"Simulated minus planned contact forces at the end: {100 * split['passive_relative']:.1f} % of "
-                  f"||f_plan|| in the passive internal subspace (which the joints cannot control), "
-                  f"{100 * split['rest_relative']:.1f} % elsewhere.", ""]
+        parts += [
+            "",
+            f"Simulated minus planned contact forces at the end: {100 * split['passive_relative']:.1f} % of "
+            f"||f_plan|| in the passive internal subspace (which the joints cannot control), "
+            f"{100 * split['rest_relative']:.1f} % elsewhere.",
+            "",
+        ]
         for c in rollout["checks"]:
             parts.append(f"- **{c['name']}**: {c['detail']}.")
         parts.append("")

@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 import mujoco
 import numpy as np
@@ -156,6 +156,47 @@ def _twist(d: mujoco.MjData, m: mujoco.MjModel, scene: SceneModel) -> float:
     return float(d.qpos[scene.twist_qpos] + np.sum(ref))
 
 
+def _start_sagged(m: mujoco.MjModel, d: mujoco.MjData, scene: SceneModel, scn) -> None:
+    """Start from the rod at rest under its own weight, with the hand closed round its sagged end.
+
+    Without this the rod drops away from the top link before the finger closes. The rod alone is settled (its
+    degrees of freedom come first in the scene), then the hand base is moved with the grasp station.
+    """
+    from yieldgrasp.model import build_beam
+
+    rod = build_beam(scn)
+    rm = rod.model
+    rd = mujoco.MjData(rm)
+    mujoco.mj_forward(rm, rd)
+    v0 = rd.flexvert_xpos.copy()
+    for _ in range(int(round(2.0 / rm.opt.timestep))):
+        mujoco.mj_step(rm, rd)
+    if not np.all(np.isfinite(rd.qpos)):
+        raise SimulationError("the rod did not settle under its own weight; lower simulation.timestep_s")
+    d.qpos[: rm.nq] = rd.qpos
+    d.qvel[:] = 0.0
+    d.plastic[: rm.nplastic] = rd.plastic
+    rest = scene.rest_points_m
+    mids = 0.5 * (rest[1:] + rest[:-1])
+    k = int(np.argmin(np.abs(mids - scn.beam.grasp_station_m)))
+    v1 = rd.flexvert_xpos
+    t0, t1 = v0[k + 1] - v0[k], v1[k + 1] - v1[k]
+    t0, t1 = t0 / np.linalg.norm(t0), t1 / np.linalg.norm(t1)
+    axis = np.cross(t0, t1)
+    angle = math.atan2(np.linalg.norm(axis), np.dot(t0, t1))
+    quat = np.zeros(4)
+    mujoco.mju_axisAngle2Quat(quat, axis / max(np.linalg.norm(axis), 1e-300), angle)
+    palm_q = m.jnt_qposadr[m.body_jntadr[scene.palm_body]]
+    centre0, centre1 = 0.5 * (v0[k] + v0[k + 1]), 0.5 * (v1[k] + v1[k + 1])
+    pos = d.qpos[palm_q : palm_q + 3].copy()
+    rot = np.zeros(9)
+    mujoco.mju_quat2Mat(rot, quat)
+    d.qpos[palm_q : palm_q + 3] = centre1 + rot.reshape(3, 3) @ (pos - centre0)
+    q_new = np.zeros(4)
+    mujoco.mju_mulQuat(q_new, quat, d.qpos[palm_q + 3 : palm_q + 7].copy())
+    d.qpos[palm_q + 3 : palm_q + 7] = q_new
+
+
 def run_rollout(
     plan: Plan,
     scene: SceneModel | None = None,
@@ -191,6 +232,8 @@ def run_rollout(
     m = scene.model
     d = mujoco.MjData(m)
     mujoco.mj_resetDataKeyframe(m, d, scene.key_closed)
+    if sim.gravity:
+        _start_sagged(m, d, scene, scn)
     mujoco.mj_forward(m, d)
 
     n = plan.grasp.n_contacts
@@ -223,11 +266,29 @@ def run_rollout(
     static_rate = STATIC_FORCE_RATE * float(np.min(scn.contact_limits.max_force_n))
     geom_link = {int(g): k for k, g in enumerate(scene.link_geoms)}
 
-    rec: dict[str, list] = {k: [] for k in (
-        "time_s", "load_fraction", "contact_force_n", "planned_force_n", "contact_count", "contact_position_m", "contact_wrench_n",
-        "slip_speed_m_s", "tip_position_m", "tip_deflection_m", "tip_twist_rad", "root_moment_n_m",
-        "edge_strain_max", "penetration_max_m", "joint_angle_rad", "joint_torque_n_m", "servo_torque_n_m", "qpos",
-    )}
+    rec: dict[str, list] = {
+        k: []
+        for k in (
+            "time_s",
+            "load_fraction",
+            "contact_force_n",
+            "planned_force_n",
+            "contact_count",
+            "contact_position_m",
+            "contact_wrench_n",
+            "slip_speed_m_s",
+            "tip_position_m",
+            "tip_deflection_m",
+            "tip_twist_rad",
+            "root_moment_n_m",
+            "edge_strain_max",
+            "penetration_max_m",
+            "joint_angle_rad",
+            "joint_torque_n_m",
+            "servo_torque_n_m",
+            "qpos",
+        )
+    }
     f6 = np.zeros(6)
     wall0 = time.perf_counter()
     for step in range(steps + 1):
@@ -240,7 +301,13 @@ def run_rollout(
         # The wrench acts at the beam's axis at the grasp (the centre of the station edge), carried by the palm.
         axis_point = 0.5 * (d.flexvert_xpos[station_edge] + d.flexvert_xpos[station_edge + 1])
         mujoco.mj_applyFT(
-            m, d, R_load @ (-s * wrench[:3]), R_load @ (-s * wrench[3:]), axis_point, scene.palm_body, d.qfrc_applied,
+            m,
+            d,
+            R_load @ (-s * wrench[:3]),
+            R_load @ (-s * wrench[3:]),
+            axis_point,
+            scene.palm_body,
+            d.qfrc_applied,
         )
         if step % every == 0 or step == steps:
             R_obj = d.xmat[scene.palm_body].reshape(3, 3)
@@ -288,8 +355,14 @@ def run_rollout(
             servo = np.where(scene.servo, -SERVO_STIFFNESS_N_M_RAD * (q - q_ref), 0.0)
             if not np.all(np.isfinite(d.qacc)) or d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0:
                 raise SimulationError(
-                    f"the simulation diverged at step {step} (t = {t:.4f} s): NaN or huge accelerations; "
+                    f"the simulation diverged at step {step} (t = {step * dt:.4f} s): NaN or huge accelerations; "
                     "lower simulation.timestep_s or raise simulation.vertices"
+                )
+            warned = [mujoco.mjtWarning(i).name for i, w in enumerate(d.warning) if w.number > 0]
+            if warned:
+                raise SimulationError(
+                    f"MuJoCo warned {', '.join(warned)} at step {step} (t = {step * dt:.4f} s); the results would not be "
+                    "trustworthy: lower simulation.timestep_s or the load"
                 )
             if strain > EDGE_STRAIN_BOUND:
                 raise SimulationError(
@@ -322,7 +395,9 @@ def run_rollout(
             if progress is not None:
                 progress(min(1.0, t / t_end))
             if t >= t_end - 1e-9 and len(rec["time_s"]) > window:
-                rate = np.max(np.abs(rec["contact_force_n"][-1] - rec["contact_force_n"][-1 - window])) / STATIC_WINDOW_S
+                rate = (
+                    np.max(np.abs(rec["contact_force_n"][-1] - rec["contact_force_n"][-1 - window])) / STATIC_WINDOW_S
+                )
                 speed = np.linalg.norm(rec["tip_position_m"][-1] - rec["tip_position_m"][-1 - window]) / STATIC_WINDOW_S
                 if rate <= static_rate and speed <= STATIC_TIP_SPEED_M_S:
                     break
@@ -381,31 +456,92 @@ def _verdict(plan: Plan, ts: dict[str, np.ndarray], scene: SceneModel, steps: in
     dts = float(ts["time_s"][1] - ts["time_s"][0]) if ts["time_s"].size > 1 else 1.0
     win = max(1, int(round(STATIC_WINDOW_S / dts)))
     f_all = ts["contact_force_n"]
-    final_rate = float(np.max(np.abs(f_all[-1] - f_all[-1 - win])) / STATIC_WINDOW_S) if f_all.shape[0] > win else math.inf
+    final_rate = (
+        float(np.max(np.abs(f_all[-1] - f_all[-1 - win])) / STATIC_WINDOW_S) if f_all.shape[0] > win else math.inf
+    )
     rate_limit = STATIC_FORCE_RATE * float(np.min(cl.max_force_n))
     checks = (
-        Check("contact_maintained", float(in_contact.mean()), 1.0, "fraction", bool(in_contact.all()),
-              f"share of hold samples in which every planned contact touches the beam (worst: {names[worst_contact]})"),
-        Check("min_normal_force", min_normal, fmin_limit, "N", min_normal >= fmin_limit * (1 - 1e-3),
-              "smallest normal force of any contact during the hold"),
-        Check("friction_ratio", max_ratio, 1.0, "-", max_ratio <= 1.0 + 1e-3,
-              "largest |f_t| / (mu f_n) during the hold (MuJoCo keeps it <= 1 by construction; see slip_speed)"),
-        Check("slip_speed", max_slip, SLIP_SPEED_LIMIT_M_S, "m/s", max_slip <= SLIP_SPEED_LIMIT_M_S,
-              "largest relative tangential speed at a contact during the hold"),
-        Check("max_contact_force", max_force, float(np.min(cl.max_force_n)), "N",
-              max_force <= float(np.min(cl.max_force_n)) * (1 + 1e-3), "largest contact force magnitude during the hold"),
-        Check("tip_deflection", deflection, lim.max_deflection_m, "m", deflection <= lim.max_deflection_m,
-              f"deflection of the grasp station at the end ({sim.load_mode} load)"),
-        Check("tip_twist", abs(twist), lim.max_twist_rad, "rad", abs(twist) <= lim.max_twist_rad,
-              "twist of the grasp station at the end"),
-        Check("root_yields", safety, required, "S_y/sigma_eq", safety <= required,
-              f"{scn.failure.criterion} safety ratio at the root from the rod's curvature and twist (<= limit: yields)"),
-        Check("static", final_rate, rate_limit, "N/s", final_rate <= rate_limit,
-              f"fastest change of a contact force over the last {STATIC_WINDOW_S} s (hold ended at "
-              f"{float(ts['time_s'][-1]):.2f} s; at most {sim.close_s + sim.ramp_s + max(sim.hold_s, sim.max_hold_s):.2f} s)"),
-        Check("force_tracking", split["rest_relative"], FORCE_TRACKING_LIMIT, "-",
-              split["rest_relative"] <= FORCE_TRACKING_LIMIT,
-              "difference from the planned forces outside the passive internal subspace, relative to ||f_plan||"),
+        Check(
+            "contact_maintained",
+            float(in_contact.mean()),
+            1.0,
+            "fraction",
+            bool(in_contact.all()),
+            f"share of hold samples in which every planned contact touches the beam (worst: {names[worst_contact]})",
+        ),
+        Check(
+            "min_normal_force",
+            min_normal,
+            fmin_limit,
+            "N",
+            min_normal >= fmin_limit * (1 - 1e-3),
+            "smallest normal force of any contact during the hold",
+        ),
+        Check(
+            "friction_ratio",
+            max_ratio,
+            1.0,
+            "-",
+            max_ratio <= 1.0 + 1e-3,
+            "largest |f_t| / (mu f_n) during the hold (MuJoCo keeps it <= 1 by construction; see slip_speed)",
+        ),
+        Check(
+            "slip_speed",
+            max_slip,
+            SLIP_SPEED_LIMIT_M_S,
+            "m/s",
+            max_slip <= SLIP_SPEED_LIMIT_M_S,
+            "largest relative tangential speed at a contact during the hold",
+        ),
+        Check(
+            "max_contact_force",
+            max_force,
+            float(np.min(cl.max_force_n)),
+            "N",
+            max_force <= float(np.min(cl.max_force_n)) * (1 + 1e-3),
+            "largest contact force magnitude during the hold",
+        ),
+        Check(
+            "tip_deflection",
+            deflection,
+            lim.max_deflection_m,
+            "m",
+            deflection <= lim.max_deflection_m,
+            f"deflection of the grasp station at the end ({sim.load_mode} load)",
+        ),
+        Check(
+            "tip_twist",
+            abs(twist),
+            lim.max_twist_rad,
+            "rad",
+            abs(twist) <= lim.max_twist_rad,
+            "twist of the grasp station at the end",
+        ),
+        Check(
+            "root_yields",
+            safety,
+            required,
+            "S_y/sigma_eq",
+            safety <= required,
+            f"{scn.failure.criterion} safety ratio at the root from the rod's curvature and twist (<= limit: yields)",
+        ),
+        Check(
+            "static",
+            final_rate,
+            rate_limit,
+            "N/s",
+            final_rate <= rate_limit,
+            f"fastest change of a contact force over the last {STATIC_WINDOW_S} s (hold ended at "
+            f"{float(ts['time_s'][-1]):.2f} s; at most {sim.close_s + sim.ramp_s + max(sim.hold_s, sim.max_hold_s):.2f} s)",
+        ),
+        Check(
+            "force_tracking",
+            split["rest_relative"],
+            FORCE_TRACKING_LIMIT,
+            "-",
+            split["rest_relative"] <= FORCE_TRACKING_LIMIT,
+            "difference from the planned forces outside the passive internal subspace, relative to ||f_plan||",
+        ),
     )
     return RolloutResult(
         timeseries=ts,

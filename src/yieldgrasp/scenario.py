@@ -9,10 +9,11 @@ from __future__ import annotations
 
 import math
 import tomllib
+from collections.abc import Callable
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
@@ -308,7 +309,11 @@ def _cross_checks(v: dict[str, dict[str, Any]]) -> list[str]:
         p.append("give only one of beam.shear_modulus_pa and beam.poisson_ratio")
     if b["grasp_station_m"] is not None and b["length_m"] is not None and b["grasp_station_m"] > b["length_m"]:
         p.append(f"beam.grasp_station_m = {b['grasp_station_m']} lies beyond beam.length_m = {b['length_m']}")
-    if c["min_normal_force_n"] is not None and c["max_force_n"] is not None and c["min_normal_force_n"] > c["max_force_n"]:
+    if (
+        c["min_normal_force_n"] is not None
+        and c["max_force_n"] is not None
+        and c["min_normal_force_n"] > c["max_force_n"]
+    ):
         p.append(
             f"contacts.min_normal_force_n = {c['min_normal_force_n']} is above contacts.max_force_n = "
             f"{c['max_force_n']}; the smallest normal force must not exceed the largest force"
@@ -326,7 +331,7 @@ def _cross_checks(v: dict[str, dict[str, Any]]) -> list[str]:
             for k in links:
                 if k >= nq:
                     p.append(f"hand.contact_links names link {k}; the hand has links 0..{nq - 1}")
-            for k, d in zip(links, dists):
+            for k, d in zip(links, dists, strict=False):
                 if k < nq and h["link_lengths_m"] is not None and d > h["link_lengths_m"][k]:
                     p.append(f"hand.contact_distances_m = {d} lies beyond link {k} of length {h['link_lengths_m'][k]}")
     stiff = c["stiffness"]
