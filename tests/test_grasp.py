@@ -24,7 +24,7 @@ def test_grasp_matrix_maps_forces_to_wrench(rng):
     contacts = [make_contact(rng.normal(size=3), rng.normal(size=3), 0, f"c{i}") for i in range(4)]
     f_local = rng.normal(size=(4, 3))
     direct = np.zeros(6)
-    for c, fl in zip(contacts, f_local, strict=False):
+    for c, fl in zip(contacts, f_local, strict=True):
         fw = c.rotation @ fl
         direct[:3] += fw
         direct[3:] += np.cross(c.position_m, fw)

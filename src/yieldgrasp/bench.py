@@ -151,7 +151,7 @@ def random_grasp(n: int, rng: np.random.Generator, radius: float = 0.011):
     zs = rng.uniform(-0.01, 0.01, n)
     contacts = [
         make_contact([radius * math.cos(a), radius * math.sin(a), z], [-math.cos(a), -math.sin(a), 0.0], i, f"c{i + 1}")
-        for i, (a, z) in enumerate(zip(angles, zs, strict=False))
+        for i, (a, z) in enumerate(zip(angles, zs, strict=True))
     ]
     J = rng.normal(scale=0.02, size=(3 * n, n + 2))
     return analyze_grasp(contacts, J)

@@ -116,7 +116,7 @@ class PlanarFinger:
         """Joint positions in the object frame (m), shape (n_q + 1, 3); the last row is the fingertip."""
         ang = self.link_angles_rad(q)
         pts = [np.array([*self.base_position_m, 0.0])]
-        for length, a in zip(self.link_lengths_m, ang, strict=False):
+        for length, a in zip(self.link_lengths_m, ang, strict=True):
             pts.append(pts[-1] + length * np.array([math.cos(a), math.sin(a), 0.0]))
         return np.array(pts)
 
@@ -138,7 +138,7 @@ def finger_contacts(finger: PlanarFinger, links: list[int], distances_m: list[fl
     """Contacts on the inner side of the finger's links, at the given distances from each link's joint."""
     return [
         make_contact(finger.point_on_link_m(k, d), finger.link_inward_normal(k), link=k, name=f"c{i + 1}")
-        for i, (k, d) in enumerate(zip(links, distances_m, strict=False))
+        for i, (k, d) in enumerate(zip(links, distances_m, strict=True))
     ]
 
 

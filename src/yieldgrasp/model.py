@@ -141,7 +141,7 @@ def _edit_finger(spec: mujoco.MjSpec, scenario: Scenario, servo: np.ndarray, tor
     # The close-up camera rides on the hand base, beyond the beam's end, looking back along the axis.
     reach = 2.2 * max(sum(finger.link_lengths_m) / 2, scenario.beam.section.characteristic_radius_m)
     spec.camera("closeup").pos = [0.0, 0.0, 1.8 * reach]
-    for k, d in zip(scenario.contact_links, scenario.contact_distances_m, strict=False):
+    for k, d in zip(scenario.contact_links, scenario.contact_distances_m, strict=True):
         spec.site(f"contact{k + 1}").pos = [d, 0.0, 0.0]
 
 

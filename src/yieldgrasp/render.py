@@ -173,7 +173,7 @@ class SceneRenderer:
     def _draw_contacts(self, scene, frame: FrameData, camera: str):
         mujoco = self.mujoco
         scale = ARROW_SCALE_M_PER_N[camera]
-        for f, p, n, mu in zip(frame.forces_world_n, frame.points_world_m, frame.normals_world, frame.friction, strict=False):
+        for f, p, n, mu in zip(frame.forces_world_n, frame.points_world_m, frame.normals_world, frame.friction, strict=True):
             if not np.all(np.isfinite(p)) or np.linalg.norm(f) < 1e-6:
                 continue
             tail = p - f * scale
