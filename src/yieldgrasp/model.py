@@ -275,26 +275,40 @@ def build_scene(
     q0 = model.qpos0.copy()
     jq = np.array([model.jnt_qposadr[model.joint(f"finger/joint{k}").id] for k in (1, 2, 3)])
     q0[jq] = scenario.finger.joint_angles_rad
-    key = spec.add_key(name="closed", qpos=q0.tolist())
-    del key
+    spec.add_key(name="closed", qpos=q0.tolist())
     model = spec.compile()
-    xml = spec.to_xml()
-    n = scenario.simulation.vertices
-    flex_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_FLEX, "beam")
-    vadr = model.flex_vertadr[flex_id]
-    return SceneModel(
-        model=model,
-        xml=xml,
+    return _scene_model(
+        model,
+        spec.to_xml(),
+        scenario,
         palm_body=model.body("finger/palm").id,
         link_geoms=np.array([model.geom(f"finger/link{k}").id for k in (1, 2, 3)]),
         joint_qpos=jq,
         joint_dof=np.array([model.jnt_dofadr[model.joint(f"finger/joint{k}").id] for k in (1, 2, 3)]),
         servo=servo,
+        key_closed=model.key("closed").id,
+    )
+
+
+def _scene_model(model: mujoco.MjModel, xml: str, scenario: Scenario, **hand) -> SceneModel:
+    """Index the rod of a compiled model; ``hand`` gives the finger's indices (absent for the rod alone)."""
+    n = scenario.simulation.vertices
+    flex_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_FLEX, "beam")
+    vadr = model.flex_vertadr[flex_id]
+    empty = np.zeros(0, dtype=int)
+    return SceneModel(
+        model=model,
+        xml=xml,
+        palm_body=hand.get("palm_body", -1),
+        link_geoms=hand.get("link_geoms", empty),
+        joint_qpos=hand.get("joint_qpos", empty),
+        joint_dof=hand.get("joint_dof", empty),
+        servo=hand.get("servo", np.zeros(0, dtype=bool)),
         twist_qpos=int(model.jnt_qposadr[model.joint("beam_twist").id]),
         flex_id=flex_id,
         vertex_bodies=model.flex_vertbodyid[vadr : vadr + n].copy(),
         rest_points_m=rod_points_m(scenario.beam.length_m, n),
-        key_closed=model.key("closed").id,
+        key_closed=hand.get("key_closed", -1),
     )
 
 
@@ -326,24 +340,7 @@ def build_beam(scenario: Scenario) -> SceneModel:
     """
     spec = mujoco.MjSpec.from_string(beam_mjcf(scenario))
     _add_world(spec, scenario)
-    model = spec.compile()
-    n = scenario.simulation.vertices
-    flex_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_FLEX, "beam")
-    vadr = model.flex_vertadr[flex_id]
-    return SceneModel(
-        model=model,
-        xml=spec.to_xml(),
-        palm_body=-1,
-        link_geoms=np.zeros(0, dtype=int),
-        joint_qpos=np.zeros(0, dtype=int),
-        joint_dof=np.zeros(0, dtype=int),
-        servo=np.zeros(0, dtype=bool),
-        twist_qpos=int(model.jnt_qposadr[model.joint("beam_twist").id]),
-        flex_id=flex_id,
-        vertex_bodies=model.flex_vertbodyid[vadr : vadr + n].copy(),
-        rest_points_m=rod_points_m(scenario.beam.length_m, n),
-        key_closed=-1,
-    )
+    return _scene_model(spec.compile(), spec.to_xml(), scenario)
 
 
 def load_beam_end(

@@ -173,7 +173,9 @@ class SceneRenderer:
     def _draw_contacts(self, scene, frame: FrameData, camera: str):
         mujoco = self.mujoco
         scale = ARROW_SCALE_M_PER_N[camera]
-        for f, p, n, mu in zip(frame.forces_world_n, frame.points_world_m, frame.normals_world, frame.friction, strict=True):
+        for f, p, n, mu in zip(
+            frame.forces_world_n, frame.points_world_m, frame.normals_world, frame.friction, strict=True
+        ):
             if not np.all(np.isfinite(p)) or np.linalg.norm(f) < 1e-6:
                 continue
             tail = p - f * scale
@@ -389,7 +391,7 @@ def render_frames(
         frames: Exact number of frames to render (spread over the run); default from fps and speed.
         speed: Simulated seconds per video second.
     """
-    mujoco = _import_mujoco()
+    _import_mujoco()
     if camera not in CAMERAS:
         raise RenderError(f"unknown camera {camera!r}: use one of {', '.join(CAMERAS)}")
     ts = run["timeseries"]
@@ -397,19 +399,29 @@ def render_frames(
     count = frames if frames is not None else max(2, int(round((t[-1] - t[0]) / speed * fps)) + 1)
     times = np.linspace(t[0], t[-1], count)
     idx = np.clip(np.searchsorted(t, times), 0, len(t) - 1)
-    model = run["model"]
-    data = mujoco.MjData(model)
-    meta = dict(run["render_limits"])
-    meta["palm_body"] = run["palm_body"]
-    sr = SceneRenderer(model, width, height, shadows, meta)
+    sr, data = _renderer(run, width, height, shadows)
     try:
         for i in idx:
-            data.qpos[:] = ts["qpos"][i]
-            mujoco.mj_forward(model, data)
-            sr.limits["twist_rad"] = float(ts["tip_twist_rad"][i])
-            yield sr.render(data, camera, frame_data(run, int(i), data, model))
+            _pose(run, sr, data, int(i))
+            yield sr.render(data, camera, frame_data(run, int(i), data, run["model"]))
     finally:
         sr.close()
+
+
+def _renderer(run: dict, width: int, height: int, shadows: bool):
+    """A :class:`SceneRenderer` and an MjData for a run."""
+    mujoco = _import_mujoco()
+    meta = dict(run["render_limits"])
+    meta["palm_body"] = run["palm_body"]
+    return SceneRenderer(run["model"], width, height, shadows, meta), mujoco.MjData(run["model"])
+
+
+def _pose(run: dict, sr: SceneRenderer, data, index: int) -> None:
+    """Put the model in the state of sample ``index``."""
+    ts = run["timeseries"]
+    data.qpos[:] = ts["qpos"][index]
+    sr.mujoco.mj_forward(run["model"], data)
+    sr.limits["twist_rad"] = float(ts["tip_twist_rad"][index])
 
 
 def render_video(
@@ -467,19 +479,11 @@ def snapshot(run: dict, path: str | Path, index: int = -1, width: int = 960, hei
     """Save a PNG of both cameras side by side at one sample (default: the last)."""
     import imageio.v2 as imageio
 
-    mujoco = _import_mujoco()
-    ts = run["timeseries"]
-    i = index % len(ts["time_s"])
-    model = run["model"]
-    data = mujoco.MjData(model)
-    data.qpos[:] = ts["qpos"][i]
-    mujoco.mj_forward(model, data)
-    meta = dict(run["render_limits"])
-    meta["palm_body"] = run["palm_body"]
-    meta["twist_rad"] = float(ts["tip_twist_rad"][i])
-    sr = SceneRenderer(model, width // 2, height, False, meta)
+    i = index % len(run["timeseries"]["time_s"])
+    sr, data = _renderer(run, width // 2, height, False)
     try:
-        fd = frame_data(run, i, data, model)
+        _pose(run, sr, data, i)
+        fd = frame_data(run, i, data, run["model"])
         img = np.concatenate([sr.render(data, cam, fd) for cam in CAMERAS], axis=1)
     finally:
         sr.close()
