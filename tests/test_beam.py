@@ -183,3 +183,56 @@ def test_printed_section_iii_b_is_solved_by_zero():
     # As printed, sigma_eq - S_y <= 0 admits w = 0, which does not fail the beam: the erratum.
     a = assess_wrench(_beam(), Limits(0.2, 0.05), FailureRequest(), np.zeros(6))
     assert a.equivalent_stress_pa - 2.5e7 <= 0 and not a.fails
+
+
+@pytest.mark.parametrize("load", ["follower", "dead"])
+def test_elastica_failure_wrench_reaches_yield_exactly(paper, load):
+    import dataclasses
+
+    req = dataclasses.replace(paper.failure, wrench=None, beam_theory=load, safety_factor=1.2, criterion="von_mises")
+    sol = failure_wrench(paper.beam, paper.limits, req)
+    exact = cantilever_elastica(0.4, paper.beam.bending_stiffness_n_m2, sol.force_n, load)
+    sigma = exact.root_moment_n_m * 0.011 / paper.beam.section.second_moment_x_m4
+    assert sigma == pytest.approx(1.2 * 2.5e7, rel=1e-10)  # pure bending at exactly n S_y
+    assert sol.torque_n_m == 0.0
+    linear = failure_wrench(paper.beam, paper.limits, dataclasses.replace(req, beam_theory="linear"))
+    assert sol.force_n > linear.force_n  # the bent beam's lever arm is shorter than l
+    assert sol.assessment.deflection_m == pytest.approx(exact.transverse_tip_m)
+
+
+def test_elastica_failure_wrench_at_the_deflection_limit_against_brute_force(paper):
+    import dataclasses
+
+    from yieldgrasp.beam import elastica_curve
+
+    limits = Limits(0.05, math.radians(80))
+    req = dataclasses.replace(paper.failure, wrench=None, beam_theory="follower")
+    sol = failure_wrench(paper.beam, limits, req)
+    assert set(sol.active) == {"yield", "deflection"}
+    assert sol.assessment.deflection_m == pytest.approx(0.05, rel=1e-10)
+    assert sol.assessment.safety_ratio == pytest.approx(1.0, rel=1e-10)
+    # Brute force on the exact elastica: no grid point that fails the beam within the limits is cheaper.
+    curve = elastica_curve(0.4, paper.beam.bending_stiffness_n_m2, 40.0, "follower", points=401)
+    sec = paper.beam.section
+    ok_f = curve.deflection_m <= 0.05
+    forces, moments = curve.forces_n[ok_f], curve.root_moment_n_m[ok_f]
+    torques = np.linspace(0, sol.torque_limit_n_m, 2001)
+    sigma = moments[:, None] * 0.011 / sec.second_moment_x_m4
+    tau = torques[None, :] / sec.torsion_modulus_m3
+    fails = np.sqrt(sigma**2 + 4 * tau**2) >= 2.5e7
+    cost = np.sqrt(forces[:, None] ** 2 + (torques[None, :] / 0.011) ** 2)
+    best = float(np.min(np.where(fails, cost, np.inf)))
+    assert sol.norm <= best + 1e-9
+    assert sol.norm == pytest.approx(best, rel=2e-3)
+
+
+def test_elastica_theory_rejects_end_moments(paper):
+    import dataclasses
+
+    from yieldgrasp.exceptions import ScenarioError
+
+    req = dataclasses.replace(paper.failure, beam_theory="follower")
+    with pytest.raises(ScenarioError, match="end moments"):
+        assess_wrench(paper.beam, paper.limits, req, np.array([0, 10, 0, 1.0, 0, 0]))
+    with pytest.raises(ScenarioError, match="beam_theory"):
+        assess_wrench(paper.beam, paper.limits, dataclasses.replace(req, beam_theory="cubic"), np.zeros(6))

@@ -113,3 +113,13 @@ def test_gravity_sags_the_beam_and_the_grasp_still_holds(paper, paper_run):
     assert extra == pytest.approx(w * 0.4**4 / (8 * paper.beam.bending_stiffness_n_m2), rel=0.35)
     checks = {c.name: c for c in res.checks}
     assert checks["contact_maintained"].passed and checks["slip_speed"].passed
+
+
+def test_optimal_failure_wrench_on_the_elastica_passes_every_check():
+    """The corrected Sec. III-B, planned on the follower elastica: the simulated beam yields as planned."""
+    scn = load_scenario("paper-optimal")
+    plan = make_plan(scn)
+    assert plan.wrench_source == "optimal"
+    res = run_rollout(plan)
+    assert res.passed, [c for c in res.checks if not c.passed]
+    assert res.root_safety_ratio == pytest.approx(1 / 1.1, rel=5e-3)

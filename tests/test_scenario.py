@@ -20,7 +20,7 @@ def _edit(text: str, key: str, value: str) -> str:
 
 
 def test_packaged_scenarios_load_and_round_trip():
-    assert {"paper", "paper-margin"} <= set(packaged_scenarios())
+    assert {"paper", "paper-margin", "paper-optimal"} <= set(packaged_scenarios())
     for name in packaged_scenarios():
         s = load_scenario(name)
         assert s.name == name
@@ -59,6 +59,11 @@ def test_poisson_ratio_gives_shear_modulus():
         ("grasp_station_m", "0.5", r"grasp_station_m = 0.5 lies beyond beam.length_m = 0.4"),
         ("timestep_s", "0.5", r"timestep_s = 0.5 .* \(0, 0.01\]"),
         ("youngs_modulus_pa", "nan", r"youngs_modulus_pa = nan .* finite number"),
+        (
+            "criterion",
+            '"tresca"\nbeam_theory = "cubic"',
+            r"failure.beam_theory = 'cubic' .* 'linear', 'dead', 'follower'",
+        ),
     ],
 )
 def test_bad_values_are_named(key, value, expect):

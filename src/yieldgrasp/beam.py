@@ -8,6 +8,7 @@ axis at the grasp station, z along the beam axis (away from the root), x and y i
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import Literal
@@ -191,6 +192,8 @@ class FailureRequest:
         characteristic_length_m: L_c in the wrench norm ``sqrt(|f|^2 + |m|^2 / L_c^2)``; None means the
             section's outer radius, the lever arm with which surface contact forces make torque.
         wrench: An explicit task wrench w_d (6 values, object frame) to use instead of the optimal one.
+        beam_theory: How a transverse end force bends the beam: ``linear`` (the paper: M = F l, y = F l^3/3EI)
+            or the exact large-deflection elastica with a ``dead`` or ``follower`` load.
     """
 
     criterion: Criterion = "tresca"
@@ -198,6 +201,7 @@ class FailureRequest:
     axial_force_n: float = 0.0
     characteristic_length_m: float | None = None
     wrench: tuple[float, ...] | None = None
+    beam_theory: str = "linear"
 
 
 def bending_stress_pa(moment_n_m: float, section: Section) -> float:
@@ -337,6 +341,8 @@ def assess_wrench(beam: Beam, limits: Limits, request: FailureRequest, wrench: n
     """
     w = np.asarray(wrench, dtype=float).reshape(6)
     lever = beam.grasp_station_m
+    if request.beam_theory != "linear":
+        return _assess_elastica(beam, limits, request, w)
     moment_x = w[3] - lever * w[1]
     moment_y = w[4] + lever * w[0]
     axial = w[2] + request.axial_force_n
@@ -436,6 +442,8 @@ def failure_wrench(beam: Beam, limits: Limits, request: FailureRequest) -> Failu
         FailureUnreachableError: When no wrench within the limits yields the beam; the message names the
             limits and the largest equivalent stress they allow.
     """
+    if request.beam_theory != "linear":
+        return _failure_wrench_elastica(beam, limits, request)
     sec = beam.section
     lever = beam.grasp_station_m
     lc = characteristic_length(beam, request)
@@ -581,4 +589,236 @@ def cantilever_elastica(length_m: float, bending_stiffness_n_m2: float, force_n:
         arc_m=s,
         shape_m=ys[:2].T.copy(),
         residual=float(np.max(np.abs(sol.rms_residuals))),
+    )
+
+
+@dataclass(frozen=True)
+class ElasticaCurve:
+    """Root moment and deflection of the elastica against the end force, interpolated (monotone PCHIP).
+
+    Attributes:
+        load: ``dead`` or ``follower``.
+        forces_n: End forces solved exactly (N), shape (k,), from 0.
+        root_moment_n_m: Root moment at each (N*m), shape (k,).
+        deflection_m: Transverse tip deflection at each (m), shape (k,).
+    """
+
+    load: str
+    forces_n: np.ndarray
+    root_moment_n_m: np.ndarray
+    deflection_m: np.ndarray
+
+    def _interp(self, x, y, value):
+        from scipy.interpolate import PchipInterpolator
+
+        return float(PchipInterpolator(x, y)(value))
+
+    def moment(self, force_n: float) -> float:
+        """Root moment for an end force (N*m)."""
+        return self._interp(self.forces_n, self.root_moment_n_m, force_n)
+
+    def deflection(self, force_n: float) -> float:
+        """Transverse tip deflection for an end force (m)."""
+        return self._interp(self.forces_n, self.deflection_m, force_n)
+
+    def force_for_moment(self, moment_n_m: float) -> float:
+        """The end force whose root moment is ``moment_n_m`` (N); inf beyond the solved range."""
+        if moment_n_m > self.root_moment_n_m[-1]:
+            return math.inf
+        return self._interp(self.root_moment_n_m, self.forces_n, moment_n_m)
+
+    def force_for_deflection(self, deflection_m: float) -> float:
+        """The end force that deflects the tip by ``deflection_m`` (N); inf beyond the solved range."""
+        if deflection_m > self.deflection_m[-1]:
+            return math.inf
+        return self._interp(self.deflection_m, self.forces_n, deflection_m)
+
+
+def elastica_curve(
+    length_m: float, bending_stiffness_n_m2: float, force_max_n: float, load: str, points: int = 49
+) -> ElasticaCurve:
+    """Solve the elastica at ``points`` end forces from 0 to ``force_max_n``, denser at small forces."""
+    forces = force_max_n * np.linspace(0.0, 1.0, points) ** 1.5
+    moments, deflections = [0.0], [0.0]
+    for f in forces[1:]:
+        e = cantilever_elastica(length_m, bending_stiffness_n_m2, float(f), load)
+        moments.append(e.root_moment_n_m)
+        deflections.append(e.transverse_tip_m)
+    return ElasticaCurve(load, forces, np.array(moments), np.array(deflections))
+
+
+def _curve_for(beam: Beam, request: FailureRequest, force_hint_n: float) -> ElasticaCurve:
+    lever, ei = beam.grasp_station_m, beam.bending_stiffness_n_m2
+    return _cached_curve(round(lever, 12), round(ei, 9), request.beam_theory, float(f"{force_hint_n:.6g}"))
+
+
+@functools.lru_cache(maxsize=32)
+def _cached_curve(lever: float, ei: float, load: str, force_max: float) -> ElasticaCurve:
+    return elastica_curve(lever, ei, force_max, load)
+
+
+def _check_theory(request: FailureRequest) -> None:
+    if request.beam_theory not in ("linear", "dead", "follower"):
+        raise ScenarioError(
+            f"failure.beam_theory = {request.beam_theory!r} is not allowed: use 'linear', 'dead' or 'follower'"
+        )
+
+
+def _assess_elastica(beam: Beam, limits: Limits, request: FailureRequest, w: np.ndarray) -> WrenchAssessment:
+    """:func:`assess_wrench` with the elastica's root moment and deflection for the transverse end force."""
+    _check_theory(request)
+    if abs(w[3]) > 1e-12 or abs(w[4]) > 1e-12:
+        raise ScenarioError(
+            "failure.beam_theory 'dead'/'follower' takes task wrenches with an end force and a torque about the "
+            f"axis only; this one has end moments m_x = {w[3]:g}, m_y = {w[4]:g} N*m: use beam_theory = 'linear'"
+        )
+    sec = beam.section
+    force = float(math.hypot(w[0], w[1]))
+    if force > 0:
+        exact = cantilever_elastica(beam.grasp_station_m, beam.bending_stiffness_n_m2, force, request.beam_theory)
+        moment, deflection = exact.root_moment_n_m, exact.transverse_tip_m
+    else:
+        moment = deflection = 0.0
+    axial = w[2] + request.axial_force_n
+    sigma_b = bending_stress_pa(moment, sec)
+    sigma_a = axial_stress_pa(axial, sec)
+    tau = torsional_shear_stress_pa(w[5], sec)
+    sigma_eq = equivalent_stress_pa(sigma_b + sigma_a, tau, request.criterion)
+    ratio = beam.material.yield_strength_pa / sigma_eq if sigma_eq > 0 else math.inf
+    twist = abs(twist_angle_rad(w[5], beam.grasp_station_m, beam.torsional_stiffness_n_m2))
+    required = 1.0 / request.safety_factor
+    return WrenchAssessment(
+        wrench=w,
+        root_moment_n_m=moment,
+        torque_n_m=abs(w[5]),
+        axial_force_n=axial,
+        bending_stress_pa=sigma_b,
+        axial_stress_pa=sigma_a,
+        shear_stress_pa=tau,
+        equivalent_stress_pa=sigma_eq,
+        safety_ratio=ratio,
+        required_ratio=required,
+        fails=bool(ratio <= required * (1 + 1e-9)),
+        deflection_m=deflection,
+        twist_rad=twist,
+        deflection_margin_m=limits.max_deflection_m - deflection,
+        twist_margin_rad=limits.max_twist_rad - twist,
+        within_limits=bool(
+            deflection <= limits.max_deflection_m * (1 + 1e-9) and twist <= limits.max_twist_rad * (1 + 1e-9)
+        ),
+        norm=wrench_norm(w, characteristic_length(beam, request)),
+        criterion=request.criterion,
+    )
+
+
+def _polish_force(beam: Beam, request: FailureRequest, force: float, target: float, quantity: str) -> float:
+    """Secant steps on the exact elastica so that its ``quantity`` (an :class:`Elastica` field) equals ``target``.
+
+    Removes the interpolation error of :class:`ElasticaCurve` from the final answer.
+    """
+    lever, ei = beam.grasp_station_m, beam.bending_stiffness_n_m2
+
+    def value(f: float) -> float:
+        return getattr(cantilever_elastica(lever, ei, f, request.beam_theory), quantity)
+
+    f0, f1 = force, force * (1 + 1e-4)
+    v0, v1 = value(f0), value(f1)
+    for _ in range(8):
+        if abs(v1 - target) <= 1e-13 * abs(target) or v1 == v0:
+            break
+        f0, v0, f1 = f1, v1, f1 + (target - v1) * (f1 - f0) / (v1 - v0)
+        v1 = value(f1)
+    return f1
+
+
+def _failure_wrench_elastica(beam: Beam, limits: Limits, request: FailureRequest) -> FailureWrench:
+    """The failure wrench with the elastica's root moment and deflection (1-D search along the yield boundary).
+
+    As in the linear case the optimum lies on ``sigma_eq = n S_y``; along that boundary the force follows from
+    inverting the elastica's monotone M(F), so the cost is a function of one angle on a closed interval. It is
+    sampled densely and the best sample refined with a bounded scalar search.
+    """
+    from scipy.optimize import minimize_scalar
+
+    _check_theory(request)
+    sec = beam.section
+    lever = beam.grasp_station_m
+    lc = characteristic_length(beam, request)
+    beta = CRITERION_SHEAR_FACTOR[request.criterion]
+    s = request.safety_factor * beam.material.yield_strength_pa
+    a = axial_stress_pa(request.axial_force_n, sec)
+    k_t = math.sqrt(beta) / sec.torsion_modulus_m3
+    c_over_i = sec.outer_fibre_y_m / sec.second_moment_x_m4
+    t_max = beam.torsional_stiffness_n_m2 * limits.max_twist_rad / lever
+    f_lin_yield = max(s - a, 0.0) / (lever * c_over_i)
+    f_lin_defl = 3.0 * beam.bending_stiffness_n_m2 * limits.max_deflection_m / lever**3
+    hint = 1.5 * max(f_lin_yield, f_lin_defl)
+    for _ in range(6):
+        curve = _curve_for(beam, request, hint)
+        if curve.deflection_m[-1] >= limits.max_deflection_m or curve.root_moment_n_m[-1] * c_over_i + a >= s:
+            break
+        hint *= 2.0
+    f_max = curve.force_for_deflection(limits.max_deflection_m)
+    m_max = curve.moment(f_max) if math.isfinite(f_max) else curve.root_moment_n_m[-1]
+    f_cap = f_max if math.isfinite(f_max) else float(curve.forces_n[-1])
+
+    def point(phi: float) -> tuple[float, float]:
+        moment = max(s * math.cos(phi) - a, 0.0) / c_over_i
+        force = min(curve.force_for_moment(moment), f_cap) if moment > 0 else 0.0
+        torque = min(max(s * math.sin(phi) / k_t, 0.0), t_max)
+        return force, torque
+
+    def cost(phi: float) -> float:
+        f, t = point(phi)
+        return math.sqrt(f**2 + (t / lc) ** 2 + request.axial_force_n**2)
+
+    if a >= s:
+        force, torque, candidates = 0.0, 0.0, [(0.0, 0.0, abs(request.axial_force_n))]
+    else:
+        phi_lo = math.acos(min(1.0, (a + m_max * c_over_i) / s))
+        phi_hi = min(math.acos(a / s), math.asin(min(1.0, k_t * t_max / s)))
+        if phi_lo > phi_hi * (1 + 1e-12) + 1e-15:
+            sigma_corner = equivalent_stress_pa(m_max * c_over_i + a, t_max / sec.torsion_modulus_m3, request.criterion)
+            raise FailureUnreachableError(
+                f"the limits forbid failure ({request.beam_theory} elastica): with the deflection limit Y = "
+                f"{limits.max_deflection_m:g} m (F <= {f_cap:.4g} N) and the twist limit Theta = {limits.max_twist_rad:g} rad "
+                f"(T <= {t_max:.4g} N*m) the largest {request.criterion} stress is {sigma_corner:.4g} Pa, below "
+                f"n*S_y = {s:.4g} Pa; allow a larger deflection or twist, or lower failure.safety_factor"
+            )
+        grid = np.linspace(phi_lo, phi_hi, 513)
+        values = np.array([cost(p) for p in grid])
+        k = int(np.argmin(values))
+        lo, hi = grid[max(k - 1, 0)], grid[min(k + 1, len(grid) - 1)]
+        best = grid[k]
+        if hi > lo:
+            res = minimize_scalar(cost, bounds=(lo, hi), method="bounded", options={"xatol": 1e-12})
+            if res.fun < values[k] * (1 - 1e-12):  # keep the sample (an end of the arc, say) on a tie
+                best = float(res.x)
+        force, torque = point(best)
+        candidates = [(*point(p), cost(p)) for p in (phi_lo, phi_hi, best)]
+        target = max(s * math.cos(best) - a, 0.0) / c_over_i
+        if 0.0 < force < f_cap * (1 - 1e-9):
+            force = _polish_force(beam, request, force, target, "root_moment_n_m")
+        elif force > 0.0:  # at the deflection limit: exact force there, then the torque that reaches yield
+            force = _polish_force(beam, request, force, limits.max_deflection_m, "transverse_tip_m")
+            moment = cantilever_elastica(lever, beam.bending_stiffness_n_m2, force, request.beam_theory).root_moment_n_m
+            torque = min(math.sqrt(max(s**2 - (moment * c_over_i + a) ** 2, 0.0)) / k_t, t_max)
+    wrench = np.array([0.0, force, request.axial_force_n, 0.0, 0.0, torque])
+    assessment = assess_wrench(beam, limits, request, wrench)
+    active = ["yield"] if a < s else []
+    if force >= f_cap * (1 - 1e-7):
+        active.append("deflection")
+    if torque >= t_max * (1 - 1e-9):
+        active.append("twist")
+    return FailureWrench(
+        wrench=wrench,
+        force_n=force,
+        torque_n_m=torque,
+        norm=math.sqrt(force**2 + (torque / lc) ** 2 + request.axial_force_n**2),
+        characteristic_length_m=lc,
+        force_limit_n=f_cap,
+        torque_limit_n_m=t_max,
+        active=tuple(active),
+        candidates=tuple(candidates),
+        assessment=assessment,
     )

@@ -80,6 +80,7 @@ def analysis_report(plan: Plan) -> dict:
             "fails": a.fails,
             "within_limits": a.within_limits,
             "criterion": a.criterion,
+            "beam_theory": scn.failure.beam_theory,
             "root_moment_n_m": a.root_moment_n_m,
             "torque_n_m": a.torque_n_m,
             "bending_stress_pa": a.bending_stress_pa,
@@ -199,6 +200,18 @@ def text_summary(plan: Plan) -> str:
         f"{math.degrees(a.twist_rad):.4g} deg (limit {math.degrees(scn.limits.max_twist_rad):.4g}) -> "
         f"{'within limits' if a.within_limits else 'LIMIT VIOLATED'}",
     ]
+    lever = scn.beam.grasp_station_m
+    if scn.failure.beam_theory == "linear" and a.deflection_m > 0.1 * lever and abs(plan.task_wrench[1]) > 0:
+        from yieldgrasp.beam import cantilever_elastica
+
+        el = cantilever_elastica(
+            lever, scn.beam.bending_stiffness_n_m2, float(np.hypot(*plan.task_wrench[:2])), "follower"
+        )
+        lines.append(
+            f"note       linear theory at a deflection of {100 * a.deflection_m / lever:.0f} % of the lever arm: the "
+            f"follower-load elastica gives {el.transverse_tip_m:.4g} m and a root moment of {el.root_moment_n_m:.4g} N*m "
+            '(set failure.beam_theory = "follower" to plan on it)'
+        )
     of = plan.optimal_failure
     if of is not None:
         lines.append(

@@ -26,6 +26,9 @@ from yieldgrasp.plan import Plan
 #: Slip speed above which a contact counts as sliding (m/s): MuJoCo's soft friction creeps below 1e-4 m/s when
 #: it sticks (shared/notes/mujoco-beam.md); 1 mm/s over a 0.6 s hold moves a contact 0.6 mm, 3 % of a link.
 SLIP_SPEED_LIMIT_M_S = 1e-3
+#: Relative tolerance on the root safety ratio: five times the rod's largest error against the elastica at the
+#: default resolution (under 0.1 %, docs/beam-model.md), so a plan aimed exactly at n S_y is judged fairly.
+ROOT_RATIO_TOLERANCE = 5e-3
 #: Largest relative change of the part of the contact forces the plan controls (not the passive part).
 FORCE_TRACKING_LIMIT = 0.25
 #: Divergence bounds: edge strain (the rod must stay inextensible) and contact penetration (m).
@@ -522,8 +525,8 @@ def _verdict(plan: Plan, ts: dict[str, np.ndarray], scene: SceneModel, steps: in
             safety,
             required,
             "S_y/sigma_eq",
-            safety <= required,
-            f"{scn.failure.criterion} safety ratio at the root from the rod's curvature and twist (<= limit: yields)",
+            safety <= required * (1 + ROOT_RATIO_TOLERANCE),
+            f"{scn.failure.criterion} safety ratio at the root from the rod's curvature and twist (<= limit, within the rod's 0.5 % accuracy: yields)",
         ),
         Check(
             "static",

@@ -175,6 +175,7 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "axial_force_n": (FLOAT, None, 0.0),
         "characteristic_length_m": (FLOAT, _positive, None),
         "wrench": (FLOATS, _vec(6), None),
+        "beam_theory": (STR, _one_of("linear", "dead", "follower"), "linear"),
     },
     "hand": {
         "link_lengths_m": (FLOATS, _vec(None, _positive), REQUIRED),
@@ -419,6 +420,7 @@ def parse_scenario(text: str, source: str = "<string>") -> Scenario:
             axial_force_n=fail["axial_force_n"],
             characteristic_length_m=fail["characteristic_length_m"],
             wrench=tuple(fail["wrench"]) if fail["wrench"] is not None else None,
+            beam_theory=fail["beam_theory"],
         ),
         finger=PlanarFinger(
             link_lengths_m=tuple(h["link_lengths_m"]),
