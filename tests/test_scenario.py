@@ -59,11 +59,7 @@ def test_poisson_ratio_gives_shear_modulus():
         ("grasp_station_m", "0.5", r"grasp_station_m = 0.5 lies beyond beam.length_m = 0.4"),
         ("timestep_s", "0.5", r"timestep_s = 0.5 .* \(0, 0.01\]"),
         ("youngs_modulus_pa", "nan", r"youngs_modulus_pa = nan .* finite number"),
-        (
-            "criterion",
-            '"tresca"\nbeam_theory = "cubic"',
-            r"failure.beam_theory = 'cubic' .* 'linear', 'dead', 'follower'",
-        ),
+        ("beam_theory", '"cubic"', r"failure.beam_theory = 'cubic' .* 'linear', 'dead', 'follower'"),
     ],
 )
 def test_bad_values_are_named(key, value, expect):
