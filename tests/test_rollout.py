@@ -123,3 +123,10 @@ def test_optimal_failure_wrench_on_the_elastica_passes_every_check():
     res = run_rollout(plan)
     assert res.passed, [c for c in res.checks if not c.passed]
     assert res.root_safety_ratio == pytest.approx(1 / 1.1, rel=5e-3)
+
+
+def test_tip_rotation_matches_the_elastica_slope(paper, paper_run):
+    el = cantilever_elastica(0.4, paper.beam.bending_stiffness_n_m2, 100.0, "follower")
+    t = paper_run.timeseries["tip_tangent"][-1]
+    slope = np.arctan2(-t[2], t[0])  # the rod bends down (world -z) from +x
+    assert slope == pytest.approx(el.tip_angle_rad, rel=0.02)

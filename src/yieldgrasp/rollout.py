@@ -215,14 +215,15 @@ def run_rollout(
         sample_dt_s: Sampling period of the time series (s).
 
     Returns:
-        The result. Time series keys: ``time_s``, ``load_fraction``, ``contact_force_n`` (T, n, 3, planned
-        contact frames), ``planned_force_n`` (T, n, 3), ``contact_wrench_n`` (T, 6: the contacts' wrench on the beam about its axis at
-        the grasp, load frame), ``contact_count`` (T, n), ``contact_position_m``
-        (T, n, 3, object frame), ``slip_speed_m_s`` (T, n), ``friction_ratio`` (T, n), ``tip_position_m``
-        (T, 3), ``tip_deflection_m``, ``tip_twist_rad``, ``root_moment_n_m``, ``root_bending_stress_pa``,
-        ``root_shear_stress_pa``, ``root_equivalent_stress_pa``, ``root_stress_ratio`` (sigma_eq / S_y),
-        ``edge_strain_max``, ``penetration_max_m``, ``joint_angle_rad`` (T, n_q), ``joint_torque_n_m``
-        (T, n_q), ``servo_torque_n_m`` (T, n_q), ``qpos`` (T, nq) for rendering.
+        The result. Time series keys, T samples: ``time_s``, ``load_fraction``, ``contact_force_n`` (T, n, 3, the
+        planned contact frames), ``planned_force_n`` (T, n, 3), ``contact_wrench_n`` (T, 6: the contacts' wrench on
+        the beam about its axis at the grasp, load frame), ``contact_count`` (T, n), ``contact_position_m`` (T, n, 3,
+        object frame), ``slip_speed_m_s`` (T, n), ``friction_ratio`` (T, n), ``tip_position_m`` (T, 3),
+        ``tip_tangent`` (T, 3: the rod's direction at the grasp, its rotation), ``tip_deflection_m``,
+        ``tip_twist_rad``, ``root_moment_n_m``, ``root_bending_stress_pa``, ``root_shear_stress_pa``,
+        ``root_equivalent_stress_pa``, ``root_stress_ratio`` (sigma_eq / S_y), ``edge_strain_max``,
+        ``penetration_max_m``, ``joint_angle_rad`` (T, n_q), ``joint_torque_n_m`` (T, n_q), ``servo_torque_n_m``
+        (T, n_q), ``qpos`` (T, nq) for rendering.
 
     Raises:
         SimulationError: The simulation diverged (NaN, bad accelerations, stretched rod, tunnelling contact).
@@ -281,6 +282,7 @@ def run_rollout(
             "contact_wrench_n",
             "slip_speed_m_s",
             "tip_position_m",
+            "tip_tangent",
             "tip_deflection_m",
             "tip_twist_rad",
             "root_moment_n_m",
@@ -386,6 +388,8 @@ def run_rollout(
             rec["contact_wrench_n"].append(wrench_on_beam)
             rec["slip_speed_m_s"].append(slip[link_of_contact])
             rec["tip_position_m"].append(tip.copy())
+            tangent = verts[station_edge + 1] - verts[station_edge]
+            rec["tip_tangent"].append(tangent / np.linalg.norm(tangent))
             rec["tip_deflection_m"].append(float(np.linalg.norm(disp[1:])))
             rec["tip_twist_rad"].append(_twist(d, m, scene))
             rec["root_moment_n_m"].append(_root_moment(verts, rest, ei))
