@@ -404,7 +404,7 @@ def _solve_clarabel(problem: ForceProblem, diagnose: bool) -> ForceSolution:
     status = str(res.status)
     x, z, s = np.array(res.x), np.array(res.z), np.array(res.s)
     if "Infeasible" in status and "Dual" not in status:
-        raise _infeasible(problem, form, z, diagnose)
+        raise _infeasible(problem, form, diagnose)
     if status not in ("Solved", "AlmostSolved"):
         raise SolverError(f"Clarabel stopped with status {status} on the grasp force problem")
     cert = _kkt_certificate(form, x, z, s)
@@ -489,7 +489,7 @@ def _solve_osqp(problem: ForceProblem, diagnose: bool, facets: int = 8, refineme
         form = conic_form(problem)
         res = _run_clarabel(form)
         if "Infeasible" in str(res.status):
-            raise _infeasible(problem, form, np.array(res.z), diagnose)
+            raise _infeasible(problem, form, diagnose)
         raise SolverError(
             f"OSQP stopped with status {status}, but the exact cone problem is feasible: the inscribed friction "
             f"polygon ({facets} facets) is too tight here; use solver 'clarabel' or more facets"
@@ -580,8 +580,8 @@ def max_wrench_scale(problem: ForceProblem) -> float | None:
     return float(res.x[-1])
 
 
-def _infeasible(problem: ForceProblem, form: ConicForm, z: np.ndarray, diagnose: bool) -> InfeasibleError:
-    del z  # Clarabel's Farkas certificate is dense here; the deletion filter names a minimal conflict
+def _infeasible(problem: ForceProblem, form: ConicForm, diagnose: bool) -> InfeasibleError:
+    # Clarabel's Farkas certificate is dense here; the deletion filter names a minimal conflict instead.
     conflicting = irreducible_conflict(form, problem.contact_names)
     mu_min = fmin_max = scale = None
     hints = []

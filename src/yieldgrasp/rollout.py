@@ -249,7 +249,7 @@ def run_rollout(
     wrench = plan.task_wrench
     mu = scn.contact_limits.friction_coefficient
     beam = scn.beam
-    ei, gj = beam.bending_stiffness_n_m2, beam.torsional_stiffness_n_m2
+    ei = beam.bending_stiffness_n_m2
     sec = beam.section
     beta = CRITERION_SHEAR_FACTOR[scn.failure.criterion]
     sigma_axial = abs(scn.failure.axial_force_n + wrench[2]) / sec.area_m2
@@ -425,7 +425,6 @@ def run_rollout(
         (ts["root_bending_stress_pa"] + sigma_axial) ** 2 + beta * ts["root_shear_stress_pa"] ** 2
     )
     ts["root_stress_ratio"] = ts["root_equivalent_stress_pa"] / beam.material.yield_strength_pa
-    del gj
     return _verdict(plan, ts, scene, steps, wall)
 
 
