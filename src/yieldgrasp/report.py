@@ -153,6 +153,7 @@ def rollout_report(result) -> dict:
     """The rollout part of the report as a JSON-ready dict."""
     ts = result.timeseries
     hold_end = float(ts["time_s"][-1])
+    ramp = ts["load_fraction"] < 1.0 - 1e-9
     checks = [c.as_dict() for c in result.checks]
     grasp_checks = {"contact_maintained", "min_normal_force", "friction_ratio", "slip_speed"}
     return _clean(
@@ -166,6 +167,8 @@ def rollout_report(result) -> dict:
             "max_friction_ratio": result.max_friction_ratio,
             "max_slip_speed_m_s": result.max_slip_speed_m_s,
             "min_normal_force_n": result.min_normal_force_n,
+            "ramp_max_friction_ratio": float(np.max(ts["friction_ratio"][ramp])) if ramp.any() else None,
+            "ramp_max_slip_speed_m_s": float(np.max(ts["slip_speed_m_s"][ramp])) if ramp.any() else None,
             "root_safety_ratio": result.root_safety_ratio,
             "root_moment_n_m": float(ts["root_moment_n_m"][-1]),
             "load_mode": result.load_mode,
@@ -295,6 +298,12 @@ def markdown_report(plan: Plan, analysis: dict, rollout: dict | None, figures: l
                 f"| {c['name']} | {c['value']:.5g} | {c['limit']:.5g} | {c['unit']} | "
                 f"{'pass' if c['passed'] else '**FAIL**'} |"
             )
+        if rollout.get("ramp_max_friction_ratio") is not None:
+            parts += [
+                f"Before the hold (closing and ramp) the largest friction ratio was {rollout['ramp_max_friction_ratio']:.3f} "
+                f"and the largest slip speed {rollout['ramp_max_slip_speed_m_s'] * 1e3:.3f} mm/s.",
+                "",
+            ]
         split = rollout["force_split"]
         parts += [
             "",

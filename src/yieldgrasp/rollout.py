@@ -134,6 +134,23 @@ def _load_frame(d: mujoco.MjData, scene: SceneModel, station_edge: int, load_mod
     return np.column_stack([np.cross(y, z), y, z])
 
 
+def _friction_ratio_actual(force_world: np.ndarray, normal_sum: np.ndarray, mu: float) -> float:
+    """``|f_t| / (mu f_n)`` of a link's summed contact force about MuJoCo's own (force-weighted) contact normal.
+
+    The planned contact frame drifts from the real one as the finger and the rod deform, so a ratio taken in the
+    planned frame can read above 1 while every MuJoCo contact is inside its cone.
+    """
+    nrm = float(np.linalg.norm(normal_sum))
+    if nrm <= 0:
+        return 0.0
+    n = normal_sum / nrm
+    fn = float(force_world @ n)
+    ft = float(np.linalg.norm(force_world - fn * n))
+    if fn <= 0:
+        return math.inf if ft > 0 else 0.0
+    return ft / (mu * fn)
+
+
 def _root_moment(vertices: np.ndarray, rest: np.ndarray, ei: float) -> float:
     """Bending moment at the clamp from the discrete curvature of the first two free vertices (N*m).
 
@@ -218,7 +235,8 @@ def run_rollout(
         The result. Time series keys, T samples: ``time_s``, ``load_fraction``, ``contact_force_n`` (T, n, 3, the
         planned contact frames), ``planned_force_n`` (T, n, 3), ``contact_wrench_n`` (T, 6: the contacts' wrench on
         the beam about its axis at the grasp, load frame), ``contact_count`` (T, n), ``contact_position_m`` (T, n, 3,
-        object frame), ``slip_speed_m_s`` (T, n), ``friction_ratio`` (T, n), ``tip_position_m`` (T, 3),
+        object frame), ``slip_speed_m_s`` (T, n), ``friction_ratio`` (T, n, about MuJoCo's contact normals;
+        ``friction_ratio_planned_frame`` in the planned frames), ``tip_position_m`` (T, 3),
         ``tip_tangent`` (T, 3: the rod's direction at the grasp, its rotation), ``tip_deflection_m``,
         ``tip_twist_rad``, ``root_moment_n_m``, ``root_bending_stress_pa``, ``root_shear_stress_pa``,
         ``root_equivalent_stress_pa``, ``root_stress_ratio`` (sigma_eq / S_y), ``edge_strain_max``,
@@ -281,6 +299,7 @@ def run_rollout(
             "contact_position_m",
             "contact_wrench_n",
             "slip_speed_m_s",
+            "friction_ratio",
             "tip_position_m",
             "tip_tangent",
             "tip_deflection_m",
@@ -323,6 +342,7 @@ def run_rollout(
             slip = np.zeros(3)
             pen = 0.0
             wrench_on_beam = np.zeros(6)
+            normal_link = np.zeros((3, 3))
             axis_point = 0.5 * (d.flexvert_xpos[station_edge] + d.flexvert_xpos[station_edge + 1])
             for i in range(d.ncon):
                 con = d.contact[i]
@@ -337,6 +357,7 @@ def run_rollout(
                 frame = con.frame.reshape(3, 3)
                 f_world = sign * frame.T @ f6[:3]
                 f_link[k] += R_obj.T @ f_world
+                normal_link[k] += f6[0] * (sign * frame[0])
                 wrench_on_beam[:3] += R_load.T @ f_world
                 wrench_on_beam[3:] += R_load.T @ np.cross(con.pos - axis_point, f_world)
                 pos_link[k] += f6[0] * (R_obj.T @ (con.pos - origin))
@@ -347,8 +368,10 @@ def run_rollout(
                 pen = max(pen, -float(con.dist))
             fc = np.zeros((n, 3))
             pc = np.zeros((n, 3))
+            ratio_actual = np.zeros(n)
             for ci in range(n):
                 k = link_of_contact[ci]
+                ratio_actual[ci] = _friction_ratio_actual(R_obj @ f_link[k], normal_link[k], mu[ci])
                 fc[ci] = rotations[ci].T @ f_link[k]
                 pc[ci] = pos_link[k] / max(fc[ci, 0], 1e-12) if fc[ci, 0] > 0 else np.nan
             verts = d.flexvert_xpos
@@ -387,6 +410,7 @@ def run_rollout(
             rec["contact_position_m"].append(pc)
             rec["contact_wrench_n"].append(wrench_on_beam)
             rec["slip_speed_m_s"].append(slip[link_of_contact])
+            rec["friction_ratio"].append(ratio_actual)
             rec["tip_position_m"].append(tip.copy())
             tangent = verts[station_edge + 1] - verts[station_edge]
             rec["tip_tangent"].append(tangent / np.linalg.norm(tangent))
@@ -416,8 +440,9 @@ def run_rollout(
     fc = ts["contact_force_n"]
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.hypot(fc[..., 1], fc[..., 2]) / (mu[None, :] * fc[..., 0])
-    ratio = np.where(fc[..., 0] > 0, ratio, np.where(np.hypot(fc[..., 1], fc[..., 2]) > 0, np.inf, 0.0))
-    ts["friction_ratio"] = ratio
+    ts["friction_ratio_planned_frame"] = np.where(
+        fc[..., 0] > 0, ratio, np.where(np.hypot(fc[..., 1], fc[..., 2]) > 0, np.inf, 0.0)
+    )
     twist = np.abs(ts["tip_twist_rad"])
     ts["root_bending_stress_pa"] = ts["root_moment_n_m"] * sec.outer_fibre_y_m / sec.second_moment_x_m4
     ts["root_shear_stress_pa"] = beam.material.shear_modulus_pa * sec.radius_m * twist / mids[station_edge]
