@@ -61,7 +61,7 @@ def _farkas_ok(problem) -> bool:
     return bool(in_cone and form.b @ z < 0 and np.linalg.norm(form.A.T @ z) < 1e-6)
 
 
-@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=200, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(grasp_problems())
 def test_forces_satisfy_constraints_or_infeasibility_is_proven(case):
     contacts, J, wrench, limits, subspace = case

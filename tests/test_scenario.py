@@ -81,6 +81,11 @@ def test_unknown_keys_and_all_problems_at_once():
     assert "beam.radius_m" in msg and "contacts.friction_coefficient" in msg
 
 
+def test_ragged_stiffness_is_a_scenario_error():
+    with pytest.raises(ScenarioError, match="contacts.stiffness"):
+        parse_scenario(_edit(PAPER, "stiffness", "[[1, 2], [3]]"))
+
+
 def test_missing_keys():
     text = PAPER.replace("length_m = 0.4", "")
     with pytest.raises(ScenarioError, match="missing key beam.length_m"):
@@ -117,7 +122,7 @@ LINES = PAPER.splitlines()
 VALUE_LINES = [i for i, line in enumerate(LINES) if " = " in line and not line.startswith("#")]
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=400, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(
     st.lists(
         st.tuples(
@@ -135,6 +140,7 @@ VALUE_LINES = [i for i, line in enumerate(LINES) if " = " in line and not line.s
     )
 )
 def test_loader_raises_only_scenario_errors(edits):
+    """Any value in any key: a result or a YieldGraspError, never another exception (derandomized for CI)."""
     lines = list(LINES)
     for i, value in edits:
         key = lines[i].split(" = ")[0]

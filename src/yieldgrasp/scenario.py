@@ -337,8 +337,11 @@ def _cross_checks(v: dict[str, dict[str, Any]]) -> list[str]:
                     p.append(f"hand.contact_distances_m = {d} lies beyond link {k} of length {h['link_lengths_m'][k]}")
     stiff = c["stiffness"]
     if stiff is not None and links is not None:
-        arr = np.asarray(stiff, dtype=float)
         n = len(links)
+        try:
+            arr = np.asarray(stiff, dtype=float)
+        except ValueError:  # ragged nested lists
+            arr = np.zeros((0, 0, 0))
         if not (arr.ndim == 0 or arr.shape == (n,) or arr.shape == (n, 3)):
             p.append(f"contacts.stiffness has shape {arr.shape}; allowed: a scalar, ({n},) or ({n}, 3)")
         elif np.any(arr <= 0):
