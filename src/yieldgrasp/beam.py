@@ -341,10 +341,7 @@ def assess_wrench(beam: Beam, limits: Limits, request: FailureRequest, wrench: n
     """
     w = np.asarray(wrench, dtype=float).reshape(6)
     lever = beam.grasp_station_m
-    if request.beam_theory != "linear":
-        return _assess_elastica(beam, limits, request, w)
-    moment_x = w[3] - lever * w[1]
-    moment_y = w[4] + lever * w[0]
+    moment_x, moment_y, deflection = _bending_response(beam, request, w)
     axial = w[2] + request.axial_force_n
     sec = beam.section
     sigma_b = max_bending_stress_pa(moment_x, moment_y, sec)
@@ -353,12 +350,6 @@ def assess_wrench(beam: Beam, limits: Limits, request: FailureRequest, wrench: n
     sigma_eq = equivalent_stress_pa(sigma_b + sigma_a, tau, request.criterion)
     sy = beam.material.yield_strength_pa
     ratio = sy / sigma_eq if sigma_eq > 0 else math.inf
-    ei_x = beam.material.youngs_modulus_pa * sec.second_moment_x_m4
-    ei_y = beam.material.youngs_modulus_pa * sec.second_moment_y_m4
-    # Linear superposition of end force and end moment (a +m_x rotates the tip towards -y).
-    dy = w[1] * lever**3 / (3 * ei_x) - w[3] * lever**2 / (2 * ei_x)
-    dx = w[0] * lever**3 / (3 * ei_y) + w[4] * lever**2 / (2 * ei_y)
-    deflection = math.hypot(dx, dy)
     twist = abs(twist_angle_rad(w[5], lever, beam.torsional_stiffness_n_m2))
     required = 1.0 / request.safety_factor
     return WrenchAssessment(
@@ -383,6 +374,41 @@ def assess_wrench(beam: Beam, limits: Limits, request: FailureRequest, wrench: n
         norm=wrench_norm(w, characteristic_length(beam, request)),
         criterion=request.criterion,
     )
+
+
+def _bending_response(beam: Beam, request: FailureRequest, w: np.ndarray) -> tuple[float, float, float]:
+    """Root bending moments (about x, about y) and the grasp station's deflection for a wrench (N*m, N*m, m).
+
+    ``linear``: ``m_xy + l e_z x f_xy`` and the superposed end-force and end-moment deflections. ``dead`` or
+    ``follower``: the exact elastica of the end force (the wrench may then carry no end moments m_x, m_y).
+    """
+    lever = beam.grasp_station_m
+    moment_x = w[3] - lever * w[1]
+    moment_y = w[4] + lever * w[0]
+    if request.beam_theory == "linear":
+        sec = beam.section
+        ei_x = beam.material.youngs_modulus_pa * sec.second_moment_x_m4
+        ei_y = beam.material.youngs_modulus_pa * sec.second_moment_y_m4
+        # Linear superposition of end force and end moment (a +m_x rotates the tip towards -y).
+        dy = w[1] * lever**3 / (3 * ei_x) - w[3] * lever**2 / (2 * ei_x)
+        dx = w[0] * lever**3 / (3 * ei_y) + w[4] * lever**2 / (2 * ei_y)
+        return moment_x, moment_y, math.hypot(dx, dy)
+    _check_theory(request)
+    if abs(w[3]) > 1e-12 or abs(w[4]) > 1e-12:
+        raise ScenarioError(
+            "failure.beam_theory 'dead'/'follower' takes task wrenches with an end force and a torque about the "
+            f"axis only; this one has end moments m_x = {w[3]:g}, m_y = {w[4]:g} N*m: use beam_theory = 'linear'"
+        )
+    if abs(w[0]) > 1e-12 and beam.section.shape == "rectangle":
+        raise ScenarioError(
+            "failure.beam_theory 'dead'/'follower' bends a rectangle about x only: the end force must lie along y"
+        )
+    force = float(math.hypot(w[0], w[1]))
+    if force == 0.0:
+        return 0.0, 0.0, 0.0
+    exact = cantilever_elastica(lever, beam.bending_stiffness_n_m2, force, request.beam_theory)
+    scale = exact.root_moment_n_m / (lever * force)  # the elastica's moment along the linear one's direction
+    return moment_x * scale, moment_y * scale, exact.transverse_tip_m
 
 
 @dataclass(frozen=True)
@@ -444,68 +470,118 @@ def failure_wrench(beam: Beam, limits: Limits, request: FailureRequest) -> Failu
     """
     if request.beam_theory != "linear":
         return _failure_wrench_elastica(beam, limits, request)
-    sec = beam.section
-    lever = beam.grasp_station_m
-    lc = characteristic_length(beam, request)
-    beta = CRITERION_SHEAR_FACTOR[request.criterion]
-    s = request.safety_factor * beam.material.yield_strength_pa
-    a = axial_stress_pa(request.axial_force_n, sec)
-    k_b = lever * sec.outer_fibre_y_m / sec.second_moment_x_m4
-    k_t = math.sqrt(beta) / sec.torsion_modulus_m3
-    f_max = 3.0 * beam.bending_stiffness_n_m2 * limits.max_deflection_m / lever**3
-    t_max = beam.torsional_stiffness_n_m2 * limits.max_twist_rad / lever
+    p = _yield_problem(beam, limits, request)
+    k_b = beam.grasp_station_m * p.c_over_i
+    f_max = 3.0 * beam.bending_stiffness_n_m2 * limits.max_deflection_m / beam.grasp_station_m**3
 
     def point(phi: float) -> tuple[float, float]:
-        force = max((s * math.cos(phi) - a) / k_b, 0.0)
-        torque = max(s * math.sin(phi) / k_t, 0.0)
-        return min(force, f_max), min(torque, t_max)
+        force = max((p.s * math.cos(phi) - p.a) / k_b, 0.0)
+        torque = max(p.s * math.sin(phi) / p.k_t, 0.0)
+        return min(force, f_max), min(torque, p.t_max)
 
-    def cost(force: float, torque: float) -> float:
-        return force**2 + (torque / lc) ** 2
-
-    if a >= s:
-        phis = [0.0]
+    if p.a >= p.s:
         candidates = [(0.0, 0.0)]
     else:
-        phi_lo = math.acos(min(1.0, (a + k_b * f_max) / s))
-        phi_hi = min(math.acos(a / s), math.asin(min(1.0, k_t * t_max / s)))
-        if phi_lo > phi_hi * (1 + 1e-12) + 1e-15:
-            sigma_corner = equivalent_stress_pa(k_b * f_max + a, t_max / sec.torsion_modulus_m3, request.criterion)
-            raise FailureUnreachableError(
-                f"the limits forbid failure: with the deflection limit Y = {limits.max_deflection_m:g} m "
-                f"(F <= {f_max:.4g} N) and the twist limit Theta = {limits.max_twist_rad:g} rad "
-                f"(T <= {t_max:.4g} N*m) the largest {request.criterion} stress is {sigma_corner:.4g} Pa, "
-                f"below n*S_y = {s:.4g} Pa; allow a larger deflection or twist, or lower failure.safety_factor"
-            )
+        phi_lo, phi_hi = p.arc(beam.grasp_station_m * f_max, f_max)
         phis = [phi_lo, phi_hi]
-        denom = s * (1.0 - k_b**2 / (k_t * lc) ** 2)
-        if denom != 0.0 and abs(a / denom) <= 1.0:
-            phi_star = math.acos(a / denom)
+        denom = p.s * (1.0 - k_b**2 / (p.k_t * p.lc) ** 2)
+        if denom != 0.0 and abs(p.a / denom) <= 1.0:
+            phi_star = math.acos(p.a / denom)
             if phi_lo <= phi_star <= phi_hi:
                 phis.append(phi_star)
         if phi_lo <= 0.0 <= phi_hi:
             phis.append(0.0)
-        candidates = [point(p) for p in phis]
-    scored = [(fc, tc, math.sqrt(cost(fc, tc) + request.axial_force_n**2)) for fc, tc in candidates]
-    force, torque, norm = min(scored, key=lambda c: c[2])
-    wrench = np.array([0.0, force, request.axial_force_n, 0.0, 0.0, torque])
-    assessment = assess_wrench(beam, limits, request, wrench)
-    active = ["yield"] if a < s else []
-    if force >= f_max * (1 - 1e-9):
-        active.append("deflection")
-    if torque >= t_max * (1 - 1e-9):
-        active.append("twist")
-    return FailureWrench(
-        wrench=wrench,
-        force_n=force,
-        torque_n_m=torque,
-        norm=norm,
-        characteristic_length_m=lc,
-        force_limit_n=f_max,
-        torque_limit_n_m=t_max,
-        active=tuple(active),
-        candidates=tuple(scored),
-        assessment=assessment,
+        candidates = [point(phi) for phi in phis]
+    scored = [(fc, tc, p.norm(fc, tc)) for fc, tc in candidates]
+    force, torque, _ = min(scored, key=lambda c: c[2])
+    return p.result(force, torque, f_max, scored)
+
+
+@dataclass(frozen=True)
+class _YieldProblem:
+    """What both failure-wrench searches share: the yield boundary ``sigma^2 + beta tau^2 = s^2`` and the limits.
+
+    Attributes:
+        beam, limits, request: The inputs.
+        s: n S_y (Pa).
+        a: |P| / A (Pa).
+        c_over_i: c / I_xx (1/m^3): bending stress per root moment.
+        k_t: sqrt(beta) / Z_t (1/m^3): equivalent stress per torque.
+        t_max: Torque the twist limit allows (N*m).
+        lc: Characteristic length L_c (m).
+    """
+
+    beam: Beam
+    limits: Limits
+    request: FailureRequest
+    s: float
+    a: float
+    c_over_i: float
+    k_t: float
+    t_max: float
+    lc: float
+
+    def norm(self, force: float, torque: float) -> float:
+        """``sqrt(F^2 + (T / L_c)^2 + P^2)`` (N)."""
+        return math.sqrt(force**2 + (torque / self.lc) ** 2 + self.request.axial_force_n**2)
+
+    def arc(self, largest_moment_n_m: float, largest_force_n: float) -> tuple[float, float]:
+        """The part ``[phi_lo, phi_hi]`` of the yield boundary inside the limits.
+
+        Raises:
+            FailureUnreachableError: The arc is empty; the message names both limits.
+        """
+        s, a = self.s, self.a
+        phi_lo = math.acos(min(1.0, (a + largest_moment_n_m * self.c_over_i) / s))
+        phi_hi = min(math.acos(a / s), math.asin(min(1.0, self.k_t * self.t_max / s)))
+        if phi_lo > phi_hi * (1 + 1e-12) + 1e-15:
+            sec, req, lim = self.beam.section, self.request, self.limits
+            corner = equivalent_stress_pa(
+                largest_moment_n_m * self.c_over_i + a, self.t_max / sec.torsion_modulus_m3, req.criterion
+            )
+            theory = "" if req.beam_theory == "linear" else f" ({req.beam_theory} elastica)"
+            raise FailureUnreachableError(
+                f"the limits forbid failure{theory}: with the deflection limit Y = {lim.max_deflection_m:g} m "
+                f"(F <= {largest_force_n:.4g} N) and the twist limit Theta = {lim.max_twist_rad:g} rad "
+                f"(T <= {self.t_max:.4g} N*m) the largest {req.criterion} stress is {corner:.4g} Pa, "
+                f"below n*S_y = {s:.4g} Pa; allow a larger deflection or twist, or lower failure.safety_factor"
+            )
+        return phi_lo, phi_hi
+
+    def result(self, force: float, torque: float, force_limit: float, candidates) -> FailureWrench:
+        """The :class:`FailureWrench` at (F, T), assessed, with its active constraints."""
+        wrench = np.array([0.0, force, self.request.axial_force_n, 0.0, 0.0, torque])
+        active = ["yield"] if self.a < self.s else []
+        if force >= force_limit * (1 - 1e-7):
+            active.append("deflection")
+        if torque >= self.t_max * (1 - 1e-9):
+            active.append("twist")
+        return FailureWrench(
+            wrench=wrench,
+            force_n=force,
+            torque_n_m=torque,
+            norm=self.norm(force, torque),
+            characteristic_length_m=self.lc,
+            force_limit_n=force_limit,
+            torque_limit_n_m=self.t_max,
+            active=tuple(active),
+            candidates=tuple(candidates),
+            assessment=assess_wrench(self.beam, self.limits, self.request, wrench),
+        )
+
+
+def _yield_problem(beam: Beam, limits: Limits, request: FailureRequest) -> _YieldProblem:
+    sec = beam.section
+    return _YieldProblem(
+        beam=beam,
+        limits=limits,
+        request=request,
+        s=request.safety_factor * beam.material.yield_strength_pa,
+        a=axial_stress_pa(request.axial_force_n, sec),
+        c_over_i=sec.outer_fibre_y_m / sec.second_moment_x_m4,
+        k_t=math.sqrt(CRITERION_SHEAR_FACTOR[request.criterion]) / sec.torsion_modulus_m3,
+        t_max=beam.torsional_stiffness_n_m2 * limits.max_twist_rad / beam.grasp_station_m,
+        lc=characteristic_length(beam, request),
     )
 
 
@@ -664,53 +740,6 @@ def _check_theory(request: FailureRequest) -> None:
         )
 
 
-def _assess_elastica(beam: Beam, limits: Limits, request: FailureRequest, w: np.ndarray) -> WrenchAssessment:
-    """:func:`assess_wrench` with the elastica's root moment and deflection for the transverse end force."""
-    _check_theory(request)
-    if abs(w[3]) > 1e-12 or abs(w[4]) > 1e-12:
-        raise ScenarioError(
-            "failure.beam_theory 'dead'/'follower' takes task wrenches with an end force and a torque about the "
-            f"axis only; this one has end moments m_x = {w[3]:g}, m_y = {w[4]:g} N*m: use beam_theory = 'linear'"
-        )
-    sec = beam.section
-    force = float(math.hypot(w[0], w[1]))
-    if force > 0:
-        exact = cantilever_elastica(beam.grasp_station_m, beam.bending_stiffness_n_m2, force, request.beam_theory)
-        moment, deflection = exact.root_moment_n_m, exact.transverse_tip_m
-    else:
-        moment = deflection = 0.0
-    axial = w[2] + request.axial_force_n
-    sigma_b = bending_stress_pa(moment, sec)
-    sigma_a = axial_stress_pa(axial, sec)
-    tau = torsional_shear_stress_pa(w[5], sec)
-    sigma_eq = equivalent_stress_pa(sigma_b + sigma_a, tau, request.criterion)
-    ratio = beam.material.yield_strength_pa / sigma_eq if sigma_eq > 0 else math.inf
-    twist = abs(twist_angle_rad(w[5], beam.grasp_station_m, beam.torsional_stiffness_n_m2))
-    required = 1.0 / request.safety_factor
-    return WrenchAssessment(
-        wrench=w,
-        root_moment_n_m=moment,
-        torque_n_m=abs(w[5]),
-        axial_force_n=axial,
-        bending_stress_pa=sigma_b,
-        axial_stress_pa=sigma_a,
-        shear_stress_pa=tau,
-        equivalent_stress_pa=sigma_eq,
-        safety_ratio=ratio,
-        required_ratio=required,
-        fails=bool(ratio <= required * (1 + 1e-9)),
-        deflection_m=deflection,
-        twist_rad=twist,
-        deflection_margin_m=limits.max_deflection_m - deflection,
-        twist_margin_rad=limits.max_twist_rad - twist,
-        within_limits=bool(
-            deflection <= limits.max_deflection_m * (1 + 1e-9) and twist <= limits.max_twist_rad * (1 + 1e-9)
-        ),
-        norm=wrench_norm(w, characteristic_length(beam, request)),
-        criterion=request.criterion,
-    )
-
-
 def _polish_force(beam: Beam, request: FailureRequest, force: float, target: float, quantity: str) -> float:
     """Secant steps on the exact elastica so that its ``quantity`` (an :class:`Elastica` field) equals ``target``.
 
@@ -741,21 +770,14 @@ def _failure_wrench_elastica(beam: Beam, limits: Limits, request: FailureRequest
     from scipy.optimize import minimize_scalar
 
     _check_theory(request)
-    sec = beam.section
+    p = _yield_problem(beam, limits, request)
     lever = beam.grasp_station_m
-    lc = characteristic_length(beam, request)
-    beta = CRITERION_SHEAR_FACTOR[request.criterion]
-    s = request.safety_factor * beam.material.yield_strength_pa
-    a = axial_stress_pa(request.axial_force_n, sec)
-    k_t = math.sqrt(beta) / sec.torsion_modulus_m3
-    c_over_i = sec.outer_fibre_y_m / sec.second_moment_x_m4
-    t_max = beam.torsional_stiffness_n_m2 * limits.max_twist_rad / lever
-    f_lin_yield = max(s - a, 0.0) / (lever * c_over_i)
+    f_lin_yield = max(p.s - p.a, 0.0) / (lever * p.c_over_i)
     f_lin_defl = 3.0 * beam.bending_stiffness_n_m2 * limits.max_deflection_m / lever**3
     hint = 1.5 * max(f_lin_yield, f_lin_defl)
     for _ in range(6):
         curve = _curve_for(beam, request, hint)
-        if curve.deflection_m[-1] >= limits.max_deflection_m or curve.root_moment_n_m[-1] * c_over_i + a >= s:
+        if curve.deflection_m[-1] >= limits.max_deflection_m or curve.root_moment_n_m[-1] * p.c_over_i + p.a >= p.s:
             break
         hint *= 2.0
     f_max = curve.force_for_deflection(limits.max_deflection_m)
@@ -763,62 +785,33 @@ def _failure_wrench_elastica(beam: Beam, limits: Limits, request: FailureRequest
     f_cap = f_max if math.isfinite(f_max) else float(curve.forces_n[-1])
 
     def point(phi: float) -> tuple[float, float]:
-        moment = max(s * math.cos(phi) - a, 0.0) / c_over_i
+        moment = max(p.s * math.cos(phi) - p.a, 0.0) / p.c_over_i
         force = min(curve.force_for_moment(moment), f_cap) if moment > 0 else 0.0
-        torque = min(max(s * math.sin(phi) / k_t, 0.0), t_max)
+        torque = min(max(p.s * math.sin(phi) / p.k_t, 0.0), p.t_max)
         return force, torque
 
     def cost(phi: float) -> float:
-        f, t = point(phi)
-        return math.sqrt(f**2 + (t / lc) ** 2 + request.axial_force_n**2)
+        return p.norm(*point(phi))
 
-    if a >= s:
-        force, torque, candidates = 0.0, 0.0, [(0.0, 0.0, abs(request.axial_force_n))]
-    else:
-        phi_lo = math.acos(min(1.0, (a + m_max * c_over_i) / s))
-        phi_hi = min(math.acos(a / s), math.asin(min(1.0, k_t * t_max / s)))
-        if phi_lo > phi_hi * (1 + 1e-12) + 1e-15:
-            sigma_corner = equivalent_stress_pa(m_max * c_over_i + a, t_max / sec.torsion_modulus_m3, request.criterion)
-            raise FailureUnreachableError(
-                f"the limits forbid failure ({request.beam_theory} elastica): with the deflection limit Y = "
-                f"{limits.max_deflection_m:g} m (F <= {f_cap:.4g} N) and the twist limit Theta = {limits.max_twist_rad:g} rad "
-                f"(T <= {t_max:.4g} N*m) the largest {request.criterion} stress is {sigma_corner:.4g} Pa, below "
-                f"n*S_y = {s:.4g} Pa; allow a larger deflection or twist, or lower failure.safety_factor"
-            )
-        grid = np.linspace(phi_lo, phi_hi, 513)
-        values = np.array([cost(p) for p in grid])
-        k = int(np.argmin(values))
-        lo, hi = grid[max(k - 1, 0)], grid[min(k + 1, len(grid) - 1)]
-        best = grid[k]
-        if hi > lo:
-            res = minimize_scalar(cost, bounds=(lo, hi), method="bounded", options={"xatol": 1e-12})
-            if res.fun < values[k] * (1 - 1e-12):  # keep the sample (an end of the arc, say) on a tie
-                best = float(res.x)
-        force, torque = point(best)
-        candidates = [(*point(p), cost(p)) for p in (phi_lo, phi_hi, best)]
-        target = max(s * math.cos(best) - a, 0.0) / c_over_i
-        if 0.0 < force < f_cap * (1 - 1e-9):
-            force = _polish_force(beam, request, force, target, "root_moment_n_m")
-        elif force > 0.0:  # at the deflection limit: exact force there, then the torque that reaches yield
-            force = _polish_force(beam, request, force, limits.max_deflection_m, "transverse_tip_m")
-            moment = cantilever_elastica(lever, beam.bending_stiffness_n_m2, force, request.beam_theory).root_moment_n_m
-            torque = min(math.sqrt(max(s**2 - (moment * c_over_i + a) ** 2, 0.0)) / k_t, t_max)
-    wrench = np.array([0.0, force, request.axial_force_n, 0.0, 0.0, torque])
-    assessment = assess_wrench(beam, limits, request, wrench)
-    active = ["yield"] if a < s else []
-    if force >= f_cap * (1 - 1e-7):
-        active.append("deflection")
-    if torque >= t_max * (1 - 1e-9):
-        active.append("twist")
-    return FailureWrench(
-        wrench=wrench,
-        force_n=force,
-        torque_n_m=torque,
-        norm=math.sqrt(force**2 + (torque / lc) ** 2 + request.axial_force_n**2),
-        characteristic_length_m=lc,
-        force_limit_n=f_cap,
-        torque_limit_n_m=t_max,
-        active=tuple(active),
-        candidates=tuple(candidates),
-        assessment=assessment,
-    )
+    if p.a >= p.s:
+        return p.result(0.0, 0.0, f_cap, [(0.0, 0.0, p.norm(0.0, 0.0))])
+    phi_lo, phi_hi = p.arc(m_max, f_cap)
+    grid = np.linspace(phi_lo, phi_hi, 513)
+    values = np.array([cost(phi) for phi in grid])
+    k = int(np.argmin(values))
+    lo, hi = grid[max(k - 1, 0)], grid[min(k + 1, len(grid) - 1)]
+    best = grid[k]
+    if hi > lo:
+        res = minimize_scalar(cost, bounds=(lo, hi), method="bounded", options={"xatol": 1e-12})
+        if res.fun < values[k] * (1 - 1e-12):  # keep the sample (an end of the arc, say) on a tie
+            best = float(res.x)
+    force, torque = point(best)
+    candidates = [(*point(phi), cost(phi)) for phi in (phi_lo, phi_hi, best)]
+    target = max(p.s * math.cos(best) - p.a, 0.0) / p.c_over_i
+    if 0.0 < force < f_cap * (1 - 1e-9):
+        force = _polish_force(beam, request, force, target, "root_moment_n_m")
+    elif force > 0.0:  # at the deflection limit: the exact force there, then the torque that reaches yield
+        force = _polish_force(beam, request, force, limits.max_deflection_m, "transverse_tip_m")
+        moment = cantilever_elastica(lever, beam.bending_stiffness_n_m2, force, request.beam_theory).root_moment_n_m
+        torque = min(math.sqrt(max(p.s**2 - (moment * p.c_over_i + p.a) ** 2, 0.0)) / p.k_t, p.t_max)
+    return p.result(force, torque, f_cap, candidates)
