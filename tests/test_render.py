@@ -12,12 +12,11 @@ def saved_run(tmp_path_factory, paper_plan):
     from tests.conftest import with_sim
     from yieldgrasp import make_plan
     from yieldgrasp.cli import render_meta
-    from yieldgrasp.model import build_scene
     from yieldgrasp.report import analysis_report
-    from yieldgrasp.rollout import run_rollout
+    from yieldgrasp.rollout import run_rollout, scene_for_plan
 
     plan = make_plan(with_sim(paper_plan.scenario, hold_s=0.2, max_hold_s=0.2))
-    scene = build_scene(plan.scenario, 10.0, plan.grasp.J, plan.grasp.G)
+    scene = scene_for_plan(plan)
     res = run_rollout(plan, scene)
     report = analysis_report(plan)
     report["render"] = render_meta(plan, scene)

@@ -132,7 +132,7 @@ class Material:
 
     @property
     def poisson_ratio(self) -> float:
-        """Nu = E / (2 G) - 1 (isotropic relation)."""
+        """Poisson's ratio nu = E / (2 G) - 1 (isotropic relation)."""
         return self.youngs_modulus_pa / (2.0 * self.shear_modulus_pa) - 1.0
 
 

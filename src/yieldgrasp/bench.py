@@ -146,7 +146,7 @@ def constraint_ok(problem, v, tol: float = 1e-6) -> bool:
 
 
 def random_grasp(n: int, rng: np.random.Generator, radius: float = 0.011):
-    """N contacts spread round a beam section and along its axis, a random hand of n + 2 joints."""
+    """Random grasp: n contacts spread round a beam section and along its axis, a hand of n + 2 joints."""
     angles = np.linspace(0, 2 * np.pi, n, endpoint=False) + rng.uniform(-0.2, 0.2, n)
     zs = rng.uniform(-0.01, 0.01, n)
     contacts = [
@@ -233,15 +233,14 @@ def bench_render(quick: bool) -> dict:
 
     from yieldgrasp.cli import render_meta
     from yieldgrasp.exceptions import RenderError
-    from yieldgrasp.model import build_scene
     from yieldgrasp.render import render_frames, run_from_parts
     from yieldgrasp.report import analysis_report
-    from yieldgrasp.rollout import run_rollout
+    from yieldgrasp.rollout import run_rollout, scene_for_plan
 
     scn = load_scenario("paper")
     scn = dataclasses.replace(scn, simulation=dataclasses.replace(scn.simulation, hold_s=0.2, max_hold_s=0.2))
     plan = make_plan(scn)
-    scene = build_scene(scn, 10.0, plan.grasp.J, plan.grasp.G)
+    scene = scene_for_plan(plan)
     res = run_rollout(plan, scene)
     report = analysis_report(plan)
     report["render"] = render_meta(plan, scene)

@@ -131,7 +131,6 @@ def _videos(run, folder, args, out) -> list[dict]:
 def _cmd_run(args) -> int:
     import numpy as np
 
-    from yieldgrasp.model import build_scene
     from yieldgrasp.plan import make_plan
     from yieldgrasp.plots import plot_meta, save_plots
     from yieldgrasp.report import (
@@ -142,7 +141,7 @@ def _cmd_run(args) -> int:
         rollout_report,
         text_summary,
     )
-    from yieldgrasp.rollout import run_rollout
+    from yieldgrasp.rollout import run_rollout, scene_for_plan
     from yieldgrasp.scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
@@ -151,8 +150,7 @@ def _cmd_run(args) -> int:
     try:
         plan = make_plan(scenario)
         print(text_summary(plan))
-        torque_limit = max(10.0, 3.0 * float(np.max(np.abs(plan.torques_n_m))))
-        scene = build_scene(scenario, torque_limit, plan.grasp.J, plan.grasp.G)
+        scene = scene_for_plan(plan)
         progress = _progress_printer(sys.stderr.isatty() and not args.no_progress)
         result = run_rollout(plan, scene, progress=progress)
         if progress:

@@ -87,7 +87,7 @@ class ForceProblem:
 
     @property
     def n_contacts(self) -> int:
-        """N."""
+        """Number of contacts n."""
         return self.particular.size // 3
 
     @property
@@ -501,7 +501,7 @@ def _solve_osqp(problem: ForceProblem, diagnose: bool, facets: int = 8, refineme
 
 
 def joint_torques(J: np.ndarray, forces: np.ndarray) -> np.ndarray:
-    """Tau = J^T f (N*m), shape (n_q,).
+    """Joint torques tau = J^T f (N*m), shape (n_q,).
 
     f is the force the hand applies to the object in the contact frames and J maps joint rates to the
     velocity of the hand's contact points, so positive torque closes the finger (paper Sec. III-B: tau_hand).
@@ -511,9 +511,7 @@ def joint_torques(J: np.ndarray, forces: np.ndarray) -> np.ndarray:
 
 def _feasible(problem: ForceProblem) -> bool:
     form = conic_form(problem)
-    form = replace(form, P=np.zeros_like(form.P), q=np.zeros_like(form.q))
-    res = _run_clarabel(form, tol=1e-8)
-    return str(res.status) in ("Solved", "AlmostSolved")
+    return _subset_feasible(form, list(range(len(form.blocks))))
 
 
 def min_friction_coefficient(problem: ForceProblem, upper: float = 100.0, rel_tol: float = 1e-6) -> float | None:

@@ -251,17 +251,17 @@ class GraspAnalysis:
 
     @property
     def internal_dim(self) -> int:
-        """G = dim null(G)."""
+        """Dimension g = dim null(G) of the internal forces."""
         return self.A.shape[1]
 
     @property
     def active_internal_dim(self) -> int:
-        """E = dim of the active internal forces."""
+        """Dimension e of the active internal forces."""
         return self.B.shape[1]
 
     @property
     def passive_internal_dim(self) -> int:
-        """G - e."""
+        """Dimension g - e of the passive internal forces."""
         return self.passive.shape[1]
 
     def particular_force(self, wrench: np.ndarray) -> np.ndarray:

@@ -58,6 +58,12 @@ def rod_points_m(length_m: float, vertices: int) -> np.ndarray:
     return -h / 2 + h * np.arange(vertices)
 
 
+def station_edge(rest_points_m: np.ndarray, station_m: float) -> int:
+    """Index of the rod edge whose centre is nearest the grasp station."""
+    mids = 0.5 * (rest_points_m[1:] + rest_points_m[:-1])
+    return int(np.argmin(np.abs(mids - station_m)))
+
+
 def beam_mjcf(scenario: Scenario) -> str:
     """The rod MJCF for a scenario: ``models/beam/beam.xml`` with its flexcomp rewritten (ElementTree)."""
     beam, sim = scenario.beam, scenario.simulation

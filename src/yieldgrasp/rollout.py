@@ -20,7 +20,7 @@ import numpy as np
 
 from yieldgrasp.beam import CRITERION_SHEAR_FACTOR
 from yieldgrasp.exceptions import SimulationError
-from yieldgrasp.model import OBJECT_TO_WORLD, SERVO_STIFFNESS_N_M_RAD, SceneModel, build_scene
+from yieldgrasp.model import OBJECT_TO_WORLD, SERVO_STIFFNESS_N_M_RAD, SceneModel, build_scene, station_edge
 from yieldgrasp.plan import Plan
 
 #: Slip speed above which a contact counts as sliding (m/s): MuJoCo's soft friction creeps below 1e-4 m/s when
@@ -121,12 +121,12 @@ class RolloutResult:
         return float(self.timeseries["time_s"][-1]) / self.wall_s if self.wall_s > 0 else math.inf
 
 
-def _load_frame(d: mujoco.MjData, scene: SceneModel, station_edge: int, load_mode: str) -> np.ndarray:
+def _load_frame(d: mujoco.MjData, edge: int, load_mode: str) -> np.ndarray:
     """Object-to-world rotation of the load: follows the rod's tangent at the grasp (follower) or fixed (dead)."""
     if load_mode == "dead":
         return OBJECT_TO_WORLD
     v = d.flexvert_xpos
-    z = v[station_edge + 1] - v[station_edge]
+    z = v[edge + 1] - v[edge]
     z /= np.linalg.norm(z)
     y0 = OBJECT_TO_WORLD[:, 1]
     y = y0 - np.dot(y0, z) * z
@@ -176,6 +176,12 @@ def _twist(d: mujoco.MjData, m: mujoco.MjModel, scene: SceneModel) -> float:
     return float(d.qpos[scene.twist_qpos] + np.sum(ref))
 
 
+def scene_for_plan(plan: Plan) -> SceneModel:
+    """The scene for a plan: actuators sized to three times its largest torque (at least 10 N*m)."""
+    torque_limit = max(10.0, 3.0 * float(np.max(np.abs(plan.torques_n_m))))
+    return build_scene(plan.scenario, torque_limit, plan.grasp.J, plan.grasp.G)
+
+
 def _start_sagged(m: mujoco.MjModel, d: mujoco.MjData, scene: SceneModel, scn) -> None:
     """Start from the rod at rest under its own weight, with the hand closed round its sagged end.
 
@@ -196,9 +202,7 @@ def _start_sagged(m: mujoco.MjModel, d: mujoco.MjData, scene: SceneModel, scn) -
     d.qpos[: rm.nq] = rd.qpos
     d.qvel[:] = 0.0
     d.plastic[: rm.nplastic] = rd.plastic
-    rest = scene.rest_points_m
-    mids = 0.5 * (rest[1:] + rest[:-1])
-    k = int(np.argmin(np.abs(mids - scn.beam.grasp_station_m)))
+    k = station_edge(scene.rest_points_m, scn.beam.grasp_station_m)
     v1 = rd.flexvert_xpos
     t0, t1 = v0[k + 1] - v0[k], v1[k + 1] - v1[k]
     t0, t1 = t0 / np.linalg.norm(t0), t1 / np.linalg.norm(t1)
@@ -248,9 +252,8 @@ def run_rollout(
     """
     scn = plan.scenario
     sim = scn.simulation
-    torque_limit = max(10.0, 3.0 * float(np.max(np.abs(plan.torques_n_m))))
     if scene is None:
-        scene = build_scene(scn, torque_limit, plan.grasp.J, plan.grasp.G)
+        scene = scene_for_plan(plan)
     m = scene.model
     d = mujoco.MjData(m)
     mujoco.mj_resetDataKeyframe(m, d, scene.key_closed)
@@ -272,9 +275,9 @@ def run_rollout(
     beta = CRITERION_SHEAR_FACTOR[scn.failure.criterion]
     sigma_axial = abs(scn.failure.axial_force_n + wrench[2]) / sec.area_m2
     rest = scene.rest_points_m
-    mids = 0.5 * (rest[1:] + rest[:-1])
-    station_edge = int(np.argmin(np.abs(mids - beam.grasp_station_m)))
-    station_rest = np.array([mids[station_edge], 0.0, 0.0])
+    edge = station_edge(rest, beam.grasp_station_m)
+    station_x = 0.5 * (rest[edge] + rest[edge + 1])
+    station_rest = np.array([station_x, 0.0, 0.0])
     rest_len = np.diff(rest)
     q_ref = np.asarray(scn.finger.joint_angles_rad)
 
@@ -321,9 +324,9 @@ def run_rollout(
         s = smoothstep((t - t_close) / t_ramp)
         d.ctrl[:] = a * ((1.0 - s) * tau_close + s * tau_plan)
         d.qfrc_applied[:] = 0.0
-        R_load = _load_frame(d, scene, station_edge, sim.load_mode)
+        R_load = _load_frame(d, edge, sim.load_mode)
         # The wrench acts at the beam's axis at the grasp (the centre of the station edge), carried by the palm.
-        axis_point = 0.5 * (d.flexvert_xpos[station_edge] + d.flexvert_xpos[station_edge + 1])
+        axis_point = 0.5 * (d.flexvert_xpos[edge] + d.flexvert_xpos[edge + 1])
         mujoco.mj_applyFT(
             m,
             d,
@@ -343,7 +346,6 @@ def run_rollout(
             pen = 0.0
             wrench_on_beam = np.zeros(6)
             normal_link = np.zeros((3, 3))
-            axis_point = 0.5 * (d.flexvert_xpos[station_edge] + d.flexvert_xpos[station_edge + 1])
             for i in range(d.ncon):
                 con = d.contact[i]
                 g1, g2 = int(con.geom[0]), int(con.geom[1])
@@ -377,7 +379,7 @@ def run_rollout(
             verts = d.flexvert_xpos
             lengths = np.linalg.norm(np.diff(verts, axis=0), axis=1)
             strain = float(np.max(np.abs(lengths / rest_len - 1.0)))
-            tip = 0.5 * (verts[station_edge] + verts[station_edge + 1])
+            tip = axis_point.copy()
             disp = tip - station_rest
             q = d.qpos[scene.joint_qpos]
             servo = np.where(scene.servo, -SERVO_STIFFNESS_N_M_RAD * (q - q_ref), 0.0)
@@ -411,8 +413,8 @@ def run_rollout(
             rec["contact_wrench_n"].append(wrench_on_beam)
             rec["slip_speed_m_s"].append(slip[link_of_contact])
             rec["friction_ratio"].append(ratio_actual)
-            rec["tip_position_m"].append(tip.copy())
-            tangent = verts[station_edge + 1] - verts[station_edge]
+            rec["tip_position_m"].append(tip)
+            tangent = verts[edge + 1] - verts[edge]
             rec["tip_tangent"].append(tangent / np.linalg.norm(tangent))
             rec["tip_deflection_m"].append(float(np.linalg.norm(disp[1:])))
             rec["tip_twist_rad"].append(_twist(d, m, scene))
@@ -445,7 +447,7 @@ def run_rollout(
     )
     twist = np.abs(ts["tip_twist_rad"])
     ts["root_bending_stress_pa"] = ts["root_moment_n_m"] * sec.outer_fibre_y_m / sec.second_moment_x_m4
-    ts["root_shear_stress_pa"] = beam.material.shear_modulus_pa * sec.radius_m * twist / mids[station_edge]
+    ts["root_shear_stress_pa"] = beam.material.shear_modulus_pa * sec.radius_m * twist / station_x
     ts["root_equivalent_stress_pa"] = np.sqrt(
         (ts["root_bending_stress_pa"] + sigma_axial) ** 2 + beta * ts["root_shear_stress_pa"] ** 2
     )
