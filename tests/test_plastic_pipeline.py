@@ -127,6 +127,7 @@ def _recorder(set_m, force_n=None, dt=0.005):
     k = set_m.size
     rec = object.__new__(_Recorder)
     rec.k, rec.window, rec.static_rate = k, int(round(ck.STATIC_WINDOW_S / dt)), 1.0
+    rec._done = k  # every sample already derived
     rec.station_rest = np.array([0.4, 0.0, 0.0])
     scalars = np.zeros((k, 5))
     scalars[:, 0] = np.arange(k) * dt

@@ -338,7 +338,7 @@ def test_inertia_warning_does_not_advise_more_vertices(paper_plan):
     d.warning[mujoco.mjtWarning.mjWARN_INERTIA].number = 1
     guard = DivergenceGuard({"youngs_modulus_pa": 2e20, "vertices": 42, "edge_m": 0.01, "timestep_s": 1e-3}, str)
     with pytest.raises(SimulationError) as err:
-        guard.check(d, 7, 0.0, 0.0)
+        guard.check(d, 7)
     msg = str(err.value)
     assert "fewer simulation.vertices" in msg and "raise" not in msg and "does not help" in msg
 

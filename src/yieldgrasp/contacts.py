@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
@@ -19,10 +20,56 @@ from yieldgrasp.flexrod import _cross
 
 
 @dataclass(frozen=True)
-class ContactRows:
-    """The hand-beam contacts of one instant, as read (m rows, one per MuJoCo contact that counts).
+class _Layout:
+    """The rows of one contact set that count (:meth:`ContactReader._layout`), m of them.
 
     Attributes:
+        rows: Their indices in ``mjData.contact``, shape (m,).
+        every: Whether every contact counts (then no gathers are needed).
+        group: Geom group of each, shape (m,).
+        sign: +1 where the hand is the contact's first side, else -1, shape (m, 1).
+        force_index: ``efc_force`` index of each row's normal and two frictions, shape (m, 3).
+        force_valid: Which of those exist (None: all), shape (m, 3).
+        slip_index: ``efc_vel`` index of each row's two friction directions, shape (m, 2).
+        slip_valid: Which rows have them (None: all), shape (m,).
+    """
+
+    rows: np.ndarray
+    every: bool
+    group: np.ndarray
+    sign: np.ndarray
+    force_index: np.ndarray
+    force_valid: np.ndarray | None
+    slip_index: np.ndarray
+    slip_valid: np.ndarray | None
+
+
+class ContactCapture(NamedTuple):
+    """One sample's hand-beam contacts as MuJoCo holds them (m that count), copied: :meth:`ContactReader.capture`.
+
+    Attributes:
+        layout: Which contacts count and where their constraint rows are.
+        force_contact_frame_n: Normal and two friction forces in MuJoCo's contact frame (N), shape (m, 3).
+        frame: MuJoCo's contact frames (rows: normal, two tangents), shape (m, 9).
+        position_m: Contact points, world (m), shape (m, 3).
+        dist_m: Signed distances (m), shape (m,).
+        slip_velocity_m_s: Relative velocity along the two tangents (m/s), shape (m, 2).
+    """
+
+    layout: _Layout
+    force_contact_frame_n: np.ndarray
+    frame: np.ndarray
+    position_m: np.ndarray
+    dist_m: np.ndarray
+    slip_velocity_m_s: np.ndarray
+
+
+@dataclass(frozen=True)
+class ContactRows:
+    """The hand-beam contacts of T samples, as read (m rows in all, one per MuJoCo contact that counts).
+
+    Attributes:
+        sample: Sample index of each row, shape (m,).
         group: Geom group of each row, shape (m,).
         force_world_n: Force on the beam, world frame (N), shape (m, 3) (``mj_contactForce`` rotated out of the
             contact frame, its sign set so the hand pushes the beam).
@@ -33,6 +80,7 @@ class ContactRows:
         penetration_m: Penetration depth, ``-dist`` (m), shape (m,).
     """
 
+    sample: np.ndarray
     group: np.ndarray
     force_world_n: np.ndarray
     normal_n: np.ndarray
@@ -40,11 +88,6 @@ class ContactRows:
     position_m: np.ndarray
     slip_speed_m_s: np.ndarray
     penetration_m: np.ndarray
-
-    @property
-    def penetration_max_m(self) -> float:
-        """Deepest penetration, 0 without contacts (m)."""
-        return max(0.0, float(self.penetration_m.max())) if self.penetration_m.size else 0.0
 
 
 @dataclass(frozen=True)
@@ -111,25 +154,19 @@ class ContactReader:
         self.elliptic = model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
         self._f6 = np.zeros(6)
         self._cols = np.arange(3)
+        self._key, self._lay = None, None
 
-    def _forces(self, d: mujoco.MjData, rows: np.ndarray, adr: np.ndarray, dim: np.ndarray) -> np.ndarray:
-        """Contact-frame forces (normal, t1, t2) of the selected contacts, shape (m, 3)."""
-        if not self.elliptic:  # pyramidal cones mix the frame's components: let MuJoCo convert
-            out = np.zeros((rows.size, 3))
-            for j, i in enumerate(rows):
-                mujoco.mj_contactForce(self.model, d, int(i), self._f6)
-                out[j] = self._f6[:3]
-            return out
-        if adr.min() >= 0 and dim.min() >= 3:  # the usual case: every row has a normal and two frictions
-            return d.efc_force[adr[:, None] + self._cols]
-        idx = adr[:, None] + self._cols
-        valid = (adr[:, None] >= 0) & (self._cols < dim[:, None])
-        return np.where(valid, d.efc_force[np.where(valid, idx, 0)], 0.0)
+    def _layout(self, con) -> _Layout:
+        """Which contacts count, their groups, signs and ``efc`` addresses: cached while the contact set stays.
 
-    def read(self, d: mujoco.MjData) -> ContactRows:
-        """The contacts that count, as rows (after a step or ``mj_forward``)."""
-        con = d.contact
+        Keyed by the bytes of ``geom``, ``flex``, ``efc_address`` and ``dim`` (a contact set changes rarely
+        between samples; rebuilding it was half of :meth:`read`).
+        """
         geom = con.geom
+        adr_all, dim_all = con.efc_address, con.dim
+        key = geom.tobytes() + con.flex.tobytes() + adr_all.tobytes() + dim_all.tobytes()
+        if key == self._key:
+            return self._lay
         if self.beam_geom is None:
             # A hand-beam contact has one geom side (the hand's) and one flex side (geom -1, flex = the beam's).
             hand_first = geom[:, 1] < 0
@@ -140,44 +177,101 @@ class ContactReader:
             grp = np.where(hand_first, self.geom_group[geom[:, 0]], self.geom_group[geom[:, 1]])
             other = np.where(hand_first, geom[:, 1], geom[:, 0])
             rows = np.flatnonzero((grp >= 0) & self.beam_geom[other])
-        if rows.size == 0:
-            z = np.zeros(0)
-            return ContactRows(z.astype(int), np.zeros((0, 3)), z, np.zeros((0, 3)), np.zeros((0, 3)), z, z)
         every = rows.size == geom.shape[0]  # usually every contact is a hand-beam one: no gathers needed
-        sign = np.where(hand_first if every else hand_first[rows], 1.0, -1.0)
-        adr, dim = (con.efc_address, con.dim) if every else (con.efc_address[rows], con.dim[rows])
-        f = self._forces(d, rows, adr, dim)
-        frame = (con.frame if every else con.frame[rows]).reshape(-1, 3, 3)
-        vel = d.efc_vel
-        if adr.min() >= 0 and dim.min() >= 3:
-            slip = np.hypot(vel[adr + 1], vel[adr + 2])
-        else:
-            ok = (adr >= 0) & (dim >= 3)
-            slip = np.where(ok, np.hypot(vel[np.where(ok, adr + 1, 0)], vel[np.where(ok, adr + 2, 0)]), 0.0)
-        return ContactRows(
+        adr, dim = (adr_all, dim_all) if every else (adr_all[rows], dim_all[rows])
+        full = bool(rows.size) and adr.min() >= 0 and dim.min() >= 3  # a normal and two frictions in each row
+        idx = adr[:, None] + self._cols
+        valid = None if full else (adr[:, None] >= 0) & (self._cols < dim[:, None])
+        self._key = key
+        self._lay = _Layout(
+            rows=rows,
+            every=every,
             group=grp if every else grp[rows],
-            force_world_n=sign[:, None] * (frame.transpose(0, 2, 1) @ f[:, :, None])[:, :, 0],
+            sign=np.where(hand_first if every else hand_first[rows], 1.0, -1.0)[:, None],
+            force_index=idx if full else np.where(valid, idx, 0),
+            force_valid=valid,
+            slip_index=idx[:, 1:] if full else np.where(valid[:, 1:], idx[:, 1:], 0),
+            slip_valid=None if full else valid[:, 2],
+        )
+        return self._lay
+
+    def _forces(self, d: mujoco.MjData, lay: _Layout) -> np.ndarray:
+        """Contact-frame forces (normal, t1, t2) of the contacts that count, shape (m, 3)."""
+        if not self.elliptic:  # pyramidal cones mix the frame's components: let MuJoCo convert
+            out = np.zeros((lay.rows.size, 3))
+            for j, i in enumerate(lay.rows):
+                mujoco.mj_contactForce(self.model, d, int(i), self._f6)
+                out[j] = self._f6[:3]
+            return out
+        f = d.efc_force[lay.force_index]
+        return f if lay.force_valid is None else np.where(lay.force_valid, f, 0.0)
+
+    def capture(self, d: mujoco.MjData) -> ContactCapture:
+        """Copy the contacts that count (after a step or ``mj_forward``); :meth:`rows` reads them later.
+
+        Only gathers and copies here: a sample in the step loop runs with cold caches, where each numpy call
+        costs several times its isolated price; the arithmetic is done once over all samples.
+        """
+        con = d.contact
+        lay = self._layout(con)
+        if lay.every:
+            frame, pos, dist = con.frame.copy(), con.pos.copy(), con.dist.copy()
+        else:
+            frame, pos, dist = con.frame[lay.rows], con.pos[lay.rows], con.dist[lay.rows]
+        return ContactCapture(lay, self._forces(d, lay), frame, pos, dist, d.efc_vel[lay.slip_index])
+
+    def rows(self, captures: Sequence[ContactCapture]) -> ContactRows:
+        """The captured contacts of T samples as rows in the world frame, all at once."""
+        lays = [c.layout for c in captures]
+        sizes = np.array([lay.rows.size for lay in lays], dtype=int)
+        if not captures or not sizes.any():
+            z = np.zeros(0)
+            zi = z.astype(int)
+            return ContactRows(zi, zi, np.zeros((0, 3)), z, np.zeros((0, 3)), np.zeros((0, 3)), z, z)
+        f = np.concatenate([c.force_contact_frame_n for c in captures])
+        frame = np.concatenate([c.frame for c in captures]).reshape(-1, 3, 3)
+        vel = np.concatenate([c.slip_velocity_m_s for c in captures])
+        slip = np.hypot(vel[:, 0], vel[:, 1])
+        valid = [lay.slip_valid if lay.slip_valid is not None else np.ones(lay.rows.size, bool) for lay in lays]
+        slip = np.where(np.concatenate(valid), slip, 0.0)
+        sign = np.concatenate([lay.sign for lay in lays])
+        return ContactRows(
+            sample=np.repeat(np.arange(len(captures)), sizes),
+            group=np.concatenate([lay.group for lay in lays]),
+            force_world_n=sign * (frame.transpose(0, 2, 1) @ f[:, :, None])[:, :, 0],
             normal_n=f[:, 0],
-            normal_world=sign[:, None] * frame[:, 0, :],
-            position_m=con.pos.copy() if every else con.pos[rows],  # a view of mjData: copy
+            normal_world=sign * frame[:, 0, :],
+            position_m=np.concatenate([c.position_m for c in captures]),
             slip_speed_m_s=slip,
-            penetration_m=-(con.dist if every else con.dist[rows]),
+            penetration_m=-np.concatenate([c.dist_m for c in captures]),
         )
 
-    def summarise(self, samples: Sequence[ContactRows], origins_m: np.ndarray, about_m: np.ndarray) -> ContactSeries:
+    def group_forces(self, captures: Sequence[ContactCapture]) -> tuple[np.ndarray, np.ndarray]:
+        """Summed force on the beam per group, world (N), shape (T, G, 3), and the deepest penetration (m), (T,).
+
+        The penetration is 0 for a sample without contacts.
+        """
+        r = self.rows(captures)
+        force = np.zeros((len(captures), len(self.groups), 3))
+        np.add.at(force, (r.sample, r.group), r.force_world_n)
+        pen = np.zeros(len(captures))
+        np.maximum.at(pen, r.sample, r.penetration_m)
+        return force, pen
+
+    def summarise(
+        self, captures: Sequence[ContactCapture], origins_m: np.ndarray, about_m: np.ndarray
+    ) -> ContactSeries:
         """Sum each sample's rows per group, all samples at once.
 
         Args:
-            samples: One :class:`ContactRows` per sample, length T.
+            captures: One :class:`ContactCapture` per sample, length T.
             origins_m: Origin of ``moment_point_m`` per sample, world (m), shape (T, 3).
             about_m: Point the wrench's moments are taken about per sample, world (m), shape (T, 3).
         """
-        T, ng = len(samples), len(self.groups)
-        sizes = np.array([r.group.size for r in samples], dtype=int)
-        k = np.repeat(np.arange(T), sizes)
-        cat = {f: np.concatenate([getattr(r, f) for r in samples]) for f in ContactRows.__dataclass_fields__}
-        g = cat["group"].astype(int)
-        f, fn, p = cat["force_world_n"].reshape(-1, 3), cat["normal_n"], cat["position_m"].reshape(-1, 3)
+        T, ng = len(captures), len(self.groups)
+        r = self.rows(captures)
+        k, g = r.sample, r.group
+        f, fn, p = r.force_world_n, r.normal_n, r.position_m
 
         def per_group(values: np.ndarray) -> np.ndarray:
             out = np.zeros((T, ng, *values.shape[1:]))
@@ -187,14 +281,14 @@ class ContactReader:
         count = np.zeros((T, ng), dtype=int)
         np.add.at(count, (k, g), 1)
         slip = np.zeros((T, ng))
-        np.maximum.at(slip, (k, g), cat["slip_speed_m_s"])
+        np.maximum.at(slip, (k, g), r.slip_speed_m_s)
         pen = np.zeros(T)
-        np.maximum.at(pen, k, cat["penetration_m"])
+        np.maximum.at(pen, k, r.penetration_m)
         wrench = np.zeros((T, 6))
         np.add.at(wrench, k, np.concatenate([f, _cross(p - about_m[k], f)], axis=1))
         return ContactSeries(
             force_world_n=per_group(f),
-            normal_weighted=per_group(fn[:, None] * cat["normal_world"].reshape(-1, 3)),
+            normal_weighted=per_group(fn[:, None] * r.normal_world),
             moment_point_m=per_group(fn[:, None] * (p - origins_m[k])),
             count=count,
             slip_speed_m_s=slip,

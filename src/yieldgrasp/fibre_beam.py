@@ -34,6 +34,7 @@ import numpy as np
 
 from yieldgrasp.beam import CRITERION_SHEAR_FACTOR, Beam, Section
 from yieldgrasp.exceptions import ScenarioError
+from yieldgrasp.simbeam import BeamReadings, StateWriter, per_sample_readings, per_sample_state_writer
 
 #: Visual group of the fibre and ring tendons: 3 is hidden by MuJoCo's default visual options (thousands of lines).
 TENDON_GROUP = 3
@@ -618,6 +619,14 @@ class FibreBeam:
         if self.fibre_tendons.size == 0:
             return np.zeros((self.spec.segments, 0))
         return self._plastic_shift(data, self.fibre_tendons) / self.ds_m
+
+    def state_writer(self, data: mujoco.MjData) -> tuple[int, StateWriter]:
+        """The readings themselves per sample (:func:`~yieldgrasp.simbeam.per_sample_state_writer`)."""
+        return per_sample_state_writer(self, data, int(self.yielded_joints(data).size))
+
+    def readings(self, states: np.ndarray) -> BeamReadings:
+        """Rows of :meth:`state_writer` as readings."""
+        return per_sample_readings(states)
 
     def yielded_joints(self, data: mujoco.MjData) -> np.ndarray:
         """Joints with a yielded fibre or shear ring, shape (N,) bool."""

@@ -14,6 +14,7 @@ import mujoco
 import numpy as np
 
 from yieldgrasp.exceptions import SimulationError
+from yieldgrasp.simbeam import BeamReadings, StateWriter
 
 #: Largest relative difference between the scenario's grasp station and the simulated one (the centre of the
 #: nearest rod edge): the rod's own accuracy against the elastica at the default resolution (docs/beam-model.md).
@@ -198,3 +199,44 @@ class FlexRod:
         e = v[1:] - v[:-1]
         lengths = np.sqrt(np.einsum("ij,ij->i", e, e))
         return float(np.max(np.abs(lengths / self.rest_len - 1.0)))
+
+    def state_writer(self, data: mujoco.MjData) -> tuple[int, StateWriter]:
+        """Rows of the vertex positions (3 k), the last edge's twist angle and the reference twists (k - 2).
+
+        Everything the readings need, copied from views bound once: the readings themselves cost ~20 numpy
+        calls per sample, and in the step loop (caches cold after ``mj_step``) the sampler was 8 % of a rollout.
+        """
+        k = self._v1 - self._v0
+        verts = data.flexvert_xpos[self._v0 : self._v1].reshape(-1)
+        qpos, plastic, ref, tq = data.qpos, data.plastic, self._ref, self.twist_qpos
+        nref = ref.stop - ref.start
+        width = 3 * k + 1 + nref
+
+        def write(row: np.ndarray) -> None:
+            row[: 3 * k] = verts
+            row[3 * k] = qpos[tq]
+            if nref:
+                row[3 * k + 1 :] = plastic[ref]
+
+        return width, write
+
+    def readings(self, states: np.ndarray) -> BeamReadings:
+        """The per-sample methods' formulas on rows of :meth:`state_writer`, all samples at once."""
+        s = np.asarray(states, dtype=float)
+        k = self._v1 - self._v0
+        v = s[:, : 3 * k].reshape(-1, k, 3)
+        z = v[:, self.edge + 1] - v[:, self.edge]
+        tangent = z / np.sqrt(np.sum(z * z, axis=1))[:, None]
+        twist = s[:, 3 * k] + np.sum(s[:, 3 * k + 1 :], axis=1)
+        curvature = rod_curvature(v[:, :4], self.rest[:4])  # vertices 1 and 2, shape (T, 2, 3)
+        moment = self.ei * ((1.5 * curvature[:, 0] - 0.5 * curvature[:, 1]) @ self.axes.T)
+        e = v[:, 1:] - v[:, :-1]
+        strain = np.max(np.abs(np.sqrt(np.sum(e * e, axis=2)) / self.rest_len - 1.0), axis=1)
+        return BeamReadings(
+            station_tangent=tangent,
+            twist_rad=twist,
+            root_moment_n_m=moment,
+            root_torque_n_m=self.gj * twist / self.station_axial_m,
+            edge_strain_max=strain,
+            yielded_joints=np.zeros((s.shape[0], 0), dtype=bool),
+        )

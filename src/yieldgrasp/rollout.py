@@ -214,8 +214,12 @@ class PlanLoad(Hook):
         self.wrench = np.asarray(plan.task_wrench, dtype=float)
         self.R = OBJECT_TO_WORLD.copy()
         self._y0 = OBJECT_TO_WORLD[:, 1].copy()
+        self._y0_floats = tuple(self._y0.tolist())
         self.a = self.s = -1.0
+        self._w = [0.0] * 6
         self.point = np.zeros(3)
+        self._force, self._torque = np.zeros(3), np.zeros(3)
+        self._r_fixed = tuple(self.R.flat)  # the dead load's frame
 
     def initialize(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
         """Bind views of the two station vertices, ctrl and qfrc_applied (mjData's buffers never move).
@@ -229,18 +233,43 @@ class PlanLoad(Hook):
         self._ctrl, self._qfrc = d.ctrl, d.qfrc_applied
 
     def _frame(self, z: np.ndarray) -> None:
-        # Same arithmetic as R = [y x z, y, z] with np.cross and np.linalg.norm (sqrt of the dot product), in a
-        # preallocated matrix: the per-step frame was 14 % of the rollout's Python time.
-        y = self._y0 - (self._y0 @ z) * z
-        y = y / math.sqrt(y @ y)
-        R = self.R
-        y0, y1, y2 = y
-        z0, z1, z2 = z
-        R[0, 0] = y1 * z2 - y2 * z1
-        R[1, 0] = y2 * z0 - y0 * z2
-        R[2, 0] = y0 * z1 - y1 * z0
-        R[:, 1] = y
-        R[:, 2] = z
+        """The load frame ``R = [y x z, y, z]`` for a unit tangent ``z`` (an array), into :attr:`R`."""
+        self._frame_floats(*z.tolist())
+
+    def _frame_floats(self, z0: float, z1: float, z2: float) -> tuple[float, ...]:
+        """:meth:`_frame` on Python floats; returns R row-major (9 floats).
+
+        The same arithmetic as ``y = y0 - (y0 . z) z`` normalised by the square root of its dot product and
+        ``x = y x z`` with numpy, term for term (the rollout is bit-identical to the numpy form): numpy's
+        per-call cost on 3-vectors made the per-step frame 14 % of the rollout's Python time, floats a fifth.
+        """
+        c0, c1, c2 = self._y0_floats
+        c = c0 * z0 + c1 * z1 + c2 * z2
+        y0, y1, y2 = c0 - c * z0, c1 - c * z1, c2 - c * z2
+        n = math.sqrt(y0 * y0 + y1 * y1 + y2 * y2)
+        y0, y1, y2 = y0 / n, y1 / n, y2 / n
+        x0, x1, x2 = y1 * z2 - y2 * z1, y2 * z0 - y0 * z2, y0 * z1 - y1 * z0
+        r = (x0, y0, z0, x1, y1, z1, x2, y2, z2)
+        self.R.flat[:] = r
+        return r
+
+    def _station(self, d: mujoco.MjData) -> tuple[float, ...] | None:
+        """Set :attr:`point` (and :attr:`R` for a follower load); return R row-major when it was set."""
+        v = self._v
+        if v is not None:  # the flex rod: the station edge's two vertices, in floats
+            (p0, p1, p2), (q0, q1, q2) = v.tolist()
+            self.point[:] = (0.5 * (p0 + q0), 0.5 * (p1 + q1), 0.5 * (p2 + q2))
+            if not self.follower:
+                return None
+            z0, z1, z2 = q0 - p0, q1 - p1, q2 - p2
+            n = math.sqrt(z0 * z0 + z1 * z1 + z2 * z2)
+            return self._frame_floats(z0 / n, z1 / n, z2 / n)
+        if self._sv is not None:
+            p0, p1, w, tangent = self._sv
+            self.point[:] = p0 + w * (p1 - p0)
+            return self._frame_floats(*tangent.tolist()) if self.follower else None
+        self.point[:] = self.beam.station_point_m(d)
+        return self._frame_floats(*self.beam.station_tangent(d).tolist()) if self.follower else None
 
     def before_step(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
         """Set the ramped torques and apply the ramped task wrench for this step."""
@@ -250,32 +279,36 @@ class PlanLoad(Hook):
         if a != self.a or s != self.s:
             self._ctrl[:] = a * ((1.0 - s) * self.tau_close + s * self.tau_plan)
             self.a, self.s = a, s
-            self._w = -s * self.wrench
+            self._w = (-s * self.wrench).tolist()
         self._qfrc[:] = 0.0
-        v = self._v
-        if v is not None:
-            self.point = 0.5 * (v[0] + v[1])
-            if self.follower:
-                z = v[1] - v[0]
-                self._frame(z / math.sqrt(z @ z))
-        elif self._sv is not None:
-            p0, p1, w, tangent = self._sv
-            self.point = p0 + w * (p1 - p0)
-            if self.follower:
-                self._frame(tangent)
-        else:
-            self.point = self.beam.station_point_m(d)
-            if self.follower:
-                self._frame(self.beam.station_tangent(d))
+        r = self._station(d) or self._r_fixed
         if s > 0.0:  # at s = 0 the wrench is zero and mj_applyFT would add zeros
-            w = self._w
-            mujoco.mj_applyFT(m, d, self.R @ w[:3], self.R @ w[3:], self.point, self.palm, self._qfrc)
+            x0, y0, z0, x1, y1, z1, x2, y2, z2 = r
+            f0, f1, f2, t0, t1, t2 = self._w
+            # R @ w, row by row, in the order numpy's 3x3 matrix-vector product sums
+            self._force[:] = (x0 * f0 + y0 * f1 + z0 * f2, x1 * f0 + y1 * f1 + z1 * f2, x2 * f0 + y2 * f1 + z2 * f2)
+            self._torque[:] = (x0 * t0 + y0 * t1 + z0 * t2, x1 * t0 + y1 * t1 + z1 * t2, x2 * t0 + y2 * t1 + z2 * t2)
+            mujoco.mj_applyFT(m, d, self._force, self._torque, self.point, self.palm, self._qfrc)
+
+
+#: Samples between the batches that turn the raw rows into readings and check the rod's stretch and the
+#: penetration (0.1 s at the default 5 ms sampling); a divergence is still named at its first sample.
+DERIVE_EVERY = 20
 
 
 class _Recorder:
-    """Samples the state into preallocated arrays (one row per sample) and decides when the hold is over."""
+    """Samples the state into preallocated arrays (one row per sample) and decides when the hold is over.
 
-    def __init__(self, plan: Plan, scene: SceneModel, beam, load: PlanLoad, capacity: int, every: int, phase_of=None):
+    A sample only copies (MuJoCo's state, the beam's raw state, the contacts); :meth:`_derive` turns batches of
+    rows into readings, contact forces per planned contact and the batch guards. In the step loop, where caches
+    are cold after every ``mj_step``, each numpy call costs several times its isolated price: reducing per
+    sample made the sampler 5 % of the rollout at 162 vertices, copying makes it 1.3 % (docs/benchmarks.md).
+    """
+
+    def __init__(
+        self, plan: Plan, scene: SceneModel, beam, load: PlanLoad, d: mujoco.MjData, capacity: int, every: int,
+        phase_of=None,
+    ):  # fmt: skip
         scn = plan.scenario
         g = plan.grasp
         self.plan, self.scene, self.beam, self.load = plan, scene, beam, load
@@ -300,56 +333,71 @@ class _Recorder:
             },
             phase_of or PhaseSchedule.from_settings(scn.simulation).phase_name,
         )
-        # The flex rod's root torque is G J twist / l, computed at the end; another beam is read per sample.
-        self.sample_torque = not isinstance(beam, FlexRod)
-        # The fibre beam's yielded joints per sample (the render colours them); none for the flex rod.
-        self.sample_yield = hasattr(beam, "yielded_joints")
+        width, self._write_beam = beam.state_writer(d)
+        first = np.zeros((1, width))
+        self._write_beam(first[0])
+        joints = int(beam.readings(first).yielded_joints.shape[1])  # the beam says how many joints it reports
         n, nu, nm = g.n_contacts, scene.model.nu, scene.model.nq
-        shapes = {
-            "scalars": (5,), "contact_force_n": (n, 3), "R_obj": (3, 3), "origin": (3,), "R_load": (3, 3),
-            "tip_position_m": (3,), "tip_tangent": (3,), "root_moment_xy": (2,), "ctrl": (nu,), "qpos": (nm,),
-            "root_torque": (1,), "yielded_joints": (len(beam.bodies) if self.sample_yield else 0,),
+        raw = {
+            "scalars": (4,), "R_obj": (9,), "origin": (3,), "R_load": (3, 3), "tip_position_m": (3,), "ctrl": (nu,),
+            "qpos": (nm,), "beam_state": (width,),
         }  # fmt: skip
-        self.a = {k: np.zeros((capacity, *s)) for k, s in shapes.items()}
-        self.rows = []
-        self._group_ids = np.arange(len(self.reader.groups))[:, None]
-        self.k = 0
+        derived = {"contact_force_n": (n, 3), "tip_tangent": (3,), "root_moment_xy": (2,), "root_torque_n_m": ()}
+        self.a = {k: np.zeros((capacity, *s)) for k, s in {**raw, **derived}.items()}
+        self.a["tip_twist_rad"], self.a["edge_strain_max"] = np.zeros(capacity), np.zeros(capacity)
+        self.a["yielded_joints"] = np.zeros((capacity, joints), dtype=bool)
+        self.captures = []
+        # mjData's buffers never move: views bound once
+        self._views = (d.xmat[scene.palm_body], d.xpos[scene.palm_body], d.ctrl, d.qpos)
+        self.k = self._done = 0
         self.window = max(1, int(round(STATIC_WINDOW_S / (every * scene.model.opt.timestep))))
         self.static_rate = STATIC_FORCE_RATE * float(np.min(plan.contact_limits.max_force_n))
 
     def sample(self, d: mujoco.MjData, step: int) -> None:
-        """Record one sample (raises SimulationError on divergence).
-
-        Only what the stop rule and the guards need is reduced here (the planned contacts' forces, strain,
-        penetration); the contact rows are kept and summed per group for every sample at once in
-        :meth:`arrays` (the per-sample contact loop was 22 % of the rollout's Python time).
-        """
-        a, k, load, beam, sc = self.a, self.k, self.load, self.beam, self.scene
-        R_obj = d.xmat[sc.palm_body].reshape(3, 3)
-        rows = self.reader.read(d)
-        self.rows.append(rows)
-        strain = beam.edge_strain_max(d)
-        self.guard.check(d, step, strain, rows.penetration_max_m)
-        F = (rows.group == self._group_ids).astype(float) @ rows.force_world_n
-        a["contact_force_n"][k] = np.einsum("nji,nj->ni", self.rot, (F @ R_obj)[self.group])
-        a["R_obj"][k] = R_obj
-        a["origin"][k] = d.xpos[sc.palm_body]
+        """Record one sample (raises SimulationError on divergence): copies only, readings in batches."""
+        try:
+            self.guard.check(d, step)
+        except SimulationError:
+            self._derive(self.k)  # an earlier sample's stretch or penetration is the first cause: named first
+            raise
+        a, k, load = self.a, self.k, self.load
+        xmat, xpos, ctrl, qpos = self._views
+        a["scalars"][k] = (d.time, load.s, load.a, step)
+        a["R_obj"][k] = xmat
+        a["origin"][k] = xpos
         a["R_load"][k] = load.R
-        twist = beam.twist_rad(d)
-        a["scalars"][k] = (d.time, load.s, load.a, twist, strain)
         a["tip_position_m"][k] = load.point
-        a["tip_tangent"][k] = beam.station_tangent(d)
-        a["root_moment_xy"][k] = beam.root_moment_n_m(d)
-        if self.sample_torque:
-            a["root_torque"][k] = beam.root_torque_n_m(d)
-        if self.sample_yield:
-            a["yielded_joints"][k] = beam.yielded_joints(d)
-        a["ctrl"][k] = d.ctrl
-        a["qpos"][k] = d.qpos
+        a["ctrl"][k] = ctrl
+        a["qpos"][k] = qpos
+        self._write_beam(a["beam_state"][k])
+        self.captures.append(self.reader.capture(d))
         self.k = k + 1
+        if self.k - self._done >= DERIVE_EVERY:
+            self._derive(self.k)
+
+    def _derive(self, upto: int) -> None:
+        """Readings, planned contacts' forces and the batch guards of the samples not yet derived, up to ``upto``."""
+        lo = self._done
+        if upto <= lo:
+            return
+        a = self.a
+        r = self.beam.readings(a["beam_state"][lo:upto])
+        a["tip_tangent"][lo:upto] = r.station_tangent
+        a["tip_twist_rad"][lo:upto] = r.twist_rad
+        a["root_moment_xy"][lo:upto] = r.root_moment_n_m
+        a["root_torque_n_m"][lo:upto] = r.root_torque_n_m
+        a["edge_strain_max"][lo:upto] = r.edge_strain_max
+        a["yielded_joints"][lo:upto] = r.yielded_joints
+        F, penetration = self.reader.group_forces(self.captures[lo:upto])
+        F_obj = np.einsum("tgj,tjk->tgk", F, a["R_obj"][lo:upto].reshape(-1, 3, 3))
+        a["contact_force_n"][lo:upto] = np.einsum("nji,tnj->tni", self.rot, F_obj[:, self.group])
+        self._done = upto
+        sc = a["scalars"][lo:upto]
+        self.guard.check_samples(sc[:, 3], sc[:, 0], r.edge_strain_max, penetration)
 
     def hold_over(self) -> str | None:
         """``static`` or ``steady creep`` when the hold may end (called only past its shortest length)."""
+        self._derive(self.k)
         k, w = self.k, self.window
         if k <= w:
             return None
@@ -371,6 +419,7 @@ class _Recorder:
         a 0.3 s unload at 40 segments the hand rings, and the window's ends met at equal phase while the set was
         0.2 % off its final value; the fitted line sees it.
         """
+        self._derive(self.k)
         k, w = self.k, self.window
         times = self.a["scalars"][:k, 0]
         if k <= w or times[k - 1 - w] < since_s - 1e-9:
@@ -385,13 +434,12 @@ class _Recorder:
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The recorded samples, with the contact quantities summed per planned contact."""
+        self._derive(self.k)
         out = {key: v[: self.k] for key, v in self.a.items()}
-        R_obj, origin, R_load = out.pop("R_obj"), out.pop("origin"), out.pop("R_load")
-        time_s, s, a, twist, strain = out.pop("scalars").T
-        out.update(time_s=time_s, load_fraction=s, tip_twist_rad=twist, edge_strain_max=strain)
-        out["yielded_joints"] = out["yielded_joints"] > 0.5
-        sampled = out.pop("root_torque")[:, 0]
-        out["root_torque_n_m"] = sampled if self.sample_torque else self.beam.gj * twist / self.beam.station_axial_m
+        R_obj, origin, R_load = out.pop("R_obj").reshape(-1, 3, 3), out.pop("origin"), out.pop("R_load")
+        del out["beam_state"]
+        time_s, s, a, _ = out.pop("scalars").T
+        out.update(time_s=time_s, load_fraction=s)
         out["planned_force_n"] = a[:, None, None] * (
             (1 - s)[:, None, None] * self.f_close + s[:, None, None] * self.f_plan
         )
@@ -407,7 +455,7 @@ class _Recorder:
             joint_angle_rad=q, servo_torque_n_m=servo, joint_torque_n_m=out.pop("ctrl") @ self.actuation.T + servo
         )
         tip = out["tip_position_m"]
-        cs = self.reader.summarise(self.rows, origin, tip)
+        cs = self.reader.summarise(self.captures, origin, tip)
         g = self.group
         fc = out["contact_force_n"]
         moment = np.einsum("tji,tgj->tgi", R_obj, cs.moment_point_m)[:, g]
@@ -472,7 +520,7 @@ def run_rollout(
     dt = m.opt.timestep
     steps = int(round(schedule.latest_end_s / dt))
     every = max(1, int(round(sample_dt_s / dt)))
-    rec = _Recorder(plan, scene, beam, load, steps // every + 2, every, lambda t: load.schedule.phase_name(t))
+    rec = _Recorder(plan, scene, beam, load, d, steps // every + 2, every, lambda t: load.schedule.phase_name(t))
     probe = None
     if schedule.unloads:
         from yieldgrasp.fibre_beam import PlasticProbe

@@ -9,10 +9,37 @@ the cross-section, z along the beam), fixed because the root is clamped.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
 import mujoco
 import numpy as np
+
+
+@dataclass(frozen=True)
+class BeamReadings:
+    """What the rollout samples from the beam, for T samples (:meth:`SimulatedBeam.readings`).
+
+    Attributes:
+        station_tangent: Unit tangent at the grasp station, world, shape (T, 3).
+        twist_rad: Twist of the station's section relative to the root (rad), shape (T,).
+        root_moment_n_m: Root bending moment about the section's x and y (N*m), shape (T, 2).
+        root_torque_n_m: Root torque about the axis (N*m), shape (T,).
+        edge_strain_max: Largest relative stretch of the discretisation, shape (T,).
+        yielded_joints: Joints with a yielded fibre (none for an elastic beam), shape (T, J) bool.
+    """
+
+    station_tangent: np.ndarray
+    twist_rad: np.ndarray
+    root_moment_n_m: np.ndarray
+    root_torque_n_m: np.ndarray
+    edge_strain_max: np.ndarray
+    yielded_joints: np.ndarray
+
+
+#: Writes one sample's raw beam state into a row of a preallocated array (views of mjData bound once).
+StateWriter = Callable[[np.ndarray], None]
 
 
 @runtime_checkable
@@ -47,3 +74,38 @@ class SimulatedBeam(Protocol):
 
     def edge_strain_max(self, data: mujoco.MjData) -> float:
         """Largest relative stretch of the discretisation (0 for an inextensible beam): a divergence guard."""
+
+    def state_writer(self, data: mujoco.MjData) -> tuple[int, StateWriter]:
+        """The width of one sample's raw state and a function that copies it out of ``data`` into a row.
+
+        The rollout samples with it (a copy costs less than the readings) and turns the rows into readings
+        with :meth:`readings` in batches; :func:`per_sample_state_writer` is the form for any beam.
+        """
+
+    def readings(self, states: np.ndarray) -> BeamReadings:
+        """The readings of rows written by :meth:`state_writer`, shape (T, width)."""
+
+
+def per_sample_state_writer(beam: SimulatedBeam, data: mujoco.MjData, joints: int) -> tuple[int, StateWriter]:
+    """A :meth:`SimulatedBeam.state_writer` that stores the readings themselves (a beam read per sample).
+
+    Row layout: tangent (3), twist, root moment (2), root torque, edge strain, yielded flags (``joints``).
+    """
+    yielded = getattr(beam, "yielded_joints", None)
+
+    def write(row: np.ndarray) -> None:
+        row[:3] = beam.station_tangent(data)
+        row[3] = beam.twist_rad(data)
+        row[4:6] = beam.root_moment_n_m(data)
+        row[6] = beam.root_torque_n_m(data)
+        row[7] = beam.edge_strain_max(data)
+        if joints:
+            row[8:] = yielded(data)
+
+    return 8 + joints, write
+
+
+def per_sample_readings(states: np.ndarray) -> BeamReadings:
+    """:meth:`SimulatedBeam.readings` of rows written by :func:`per_sample_state_writer`."""
+    s = np.asarray(states, dtype=float)
+    return BeamReadings(s[:, :3], s[:, 3], s[:, 4:6], s[:, 6], s[:, 7], s[:, 8:] > 0.5)
