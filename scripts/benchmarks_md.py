@@ -76,6 +76,18 @@ def rollout_lines(r: dict) -> list[str]:
         f"\n- `rollout.ratio_to_bare_step` = **{ro['ratio_to_bare_step']:.2f}** at the default {ro['default_vertices']} "
         f"vertices (beam error {100 * ro['default_beam_error']:+.3f} %); `rollout.real_time_factor` = "
         f"{ro['real_time_factor']:.2f}.",
+        "- Where the time goes, timed inside the step loop (`rollout.resolutions[*].parts`, best of the repeats; "
+        "`python scripts/rollout_profile.py` prints the same): per step, "
+        + "; ".join(
+            f"{x['vertices']} vertices: mj_step {x['parts']['per_step_us']['mj_step']:.0f} us, load hook "
+            f"{x['parts']['per_step_us']['load_hook']:.1f} us, sampler {x['parts']['per_step_us']['sampler']:.1f} us, "
+            f"the rest {x['parts']['per_step_us']['rest']:.1f} us"
+            for x in ro["resolutions"]
+        )
+        + ". The sampler copies MuJoCo's state, the beam's raw state and the contacts, and derives readings in "
+        "batches of 20 samples: in the loop, after each `mj_step`, caches are cold and a numpy call costs several "
+        "times its isolated price (the reducing sampler it replaced took 31.7 and 42.6 us per step at 42 and 162 "
+        "vertices, the numpy load hook 19.4 and 34.2 us: the same script at 890ae17).",
         f"- `rollout.pads_ratio_to_mujoco_contact` = **{ro['pads_ratio_to_mujoco_contact']:.2f}** (issue 10: ≤ 1.5): "
         f'the default run with compliant pads over the same scenario with `simulation.contact_model = "mujoco"`, '
         f"CPU seconds per simulated second, interleaved, medians of {pv['repeats']} (wall: {pv['ratio_wall']:.2f}). "

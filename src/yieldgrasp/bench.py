@@ -356,6 +356,62 @@ def _replay_bare(plan, scene, ctrl: np.ndarray, qfrc: np.ndarray):
     return d
 
 
+class _PartTimers:
+    """While active, ``mujoco.mj_step``, the plan's load hook and the sampler accumulate their wall time.
+
+    Timed inside the step loop, not alone: after each ``mj_step`` the caches are cold and a numpy call there costs
+    several times its isolated price (why the sampler only copies). Each timer adds about 0.1 us per call.
+    """
+
+    def __init__(self):
+        import mujoco
+
+        from yieldgrasp import rollout
+
+        self.seconds = {"mj_step": 0.0, "load_hook": 0.0, "sampler": 0.0}
+        self._mujoco, self._rollout = mujoco, rollout
+        self._orig = (mujoco.mj_step, rollout.PlanLoad.before_step, rollout._Recorder.sample)
+
+    def _wrap(self, fn, key):
+        clock, acc = time.perf_counter, self.seconds
+
+        def timed(*args):
+            t0 = clock()
+            fn(*args)
+            acc[key] += clock() - t0
+
+        return timed
+
+    def __enter__(self) -> dict:
+        step, before, sample = self._orig
+        self.seconds.update(dict.fromkeys(self.seconds, 0.0))
+        self._mujoco.mj_step = self._wrap(step, "mj_step")
+        self._rollout.PlanLoad.before_step = self._wrap(before, "load_hook")
+        self._rollout._Recorder.sample = self._wrap(sample, "sampler")
+        return self.seconds
+
+    def __exit__(self, *exc) -> None:
+        self._mujoco.mj_step, self._rollout.PlanLoad.before_step, self._rollout._Recorder.sample = self._orig
+
+
+def rollout_parts(plan, scene, repeats: int) -> dict:
+    """Where a rollout's wall time goes: ``mj_step``, the load hook, the sampler and the rest (setup, checks).
+
+    The best of ``repeats`` instrumented runs per part (s), and per step (us) in ``per_step_us``.
+    """
+    from yieldgrasp.rollout import run_rollout
+
+    timers, best, steps = _PartTimers(), {}, 0
+    for _ in range(repeats):
+        with timers as parts:
+            t0 = time.perf_counter()
+            steps = run_rollout(plan, scene).steps
+            total = time.perf_counter() - t0
+        for k, v in {**parts, "rest": total - sum(parts.values()), "total": total}.items():
+            best[k] = min(best.get(k, math.inf), v)
+    return {**best, "steps": steps, "per_step_us": {k: 1e6 * v / steps for k, v in best.items()}}
+
+
 def _rollout_vs_bare(plan, repeats: int) -> dict:
     """Rollout wall time over bare stepping of the same trajectory, interleaved, ``repeats`` times each.
 
@@ -395,6 +451,7 @@ def _rollout_vs_bare(plan, repeats: int) -> dict:
         _replay_bare(plan, scene, ctrl, qfrc)
         bares.append(time.perf_counter() - t)
         bare_cpus.append(time.process_time() - c)
+    parts = rollout_parts(plan, scene, repeats)
     sim_s = float(res.timeseries.time_s[-1])
     # The best of the interleaved repeats, for both: on this shared machine other work only adds time, and the
     # medians of 3 spread from 0.99 to 1.46 over one afternoon for the same code (d9e5bab and after alike).
@@ -419,6 +476,7 @@ def _rollout_vs_bare(plan, repeats: int) -> dict:
         "real_time_factor": sim_s / wall,
         "steps_per_s": n / wall,
         "repeats": repeats,
+        "parts": parts,
     }
 
 
@@ -870,6 +928,11 @@ def _format_simulation(r: dict) -> list[str]:
             f"{row['ratio_to_bare_step']:.2f} x bare mj_step ({row['cost_s_per_simulated_s']:.2f} s per simulated s, "
             f"{row['mean_contacts']:.0f} contacts, hold ended {row['hold_end']} at {row['simulated_s']:.2f} s"
             f"{'' if row['bit_identical'] else ', REPLAY DIFFERS'})"
+        )
+        us = row["parts"]["per_step_us"]
+        lines.append(
+            f"           per step: mj_step {us['mj_step']:.1f} us, load hook {us['load_hook']:.1f} us, sampler "
+            f"{us['sampler']:.1f} us, the rest {us['rest']:.1f} us (timed in the loop, best of {row['repeats']})"
         )
     lines.append(f"           wall time {ro['wall_s']:.2f} s ({ro['wall_s_is']})")
     pv = ro.get("pads_vs_mujoco_contact")

@@ -264,9 +264,10 @@ class PlanLoad(Hook):
             z0, z1, z2 = q0 - p0, q1 - p1, q2 - p2
             n = math.sqrt(z0 * z0 + z1 * z1 + z2 * z2)
             return self._frame_floats(z0 / n, z1 / n, z2 / n)
-        if self._sv is not None:
+        if self._sv is not None:  # the fibre beam: p0 + w (p1 - p0) between two bound points, in floats
             p0, p1, w, tangent = self._sv
-            self.point[:] = p0 + w * (p1 - p0)
+            (a0, a1, a2), (b0, b1, b2) = p0.tolist(), p1.tolist()
+            self.point[:] = (a0 + w * (b0 - a0), a1 + w * (b1 - a1), a2 + w * (b2 - a2))
             return self._frame_floats(*tangent.tolist()) if self.follower else None
         self.point[:] = self.beam.station_point_m(d)
         return self._frame_floats(*self.beam.station_tangent(d).tolist()) if self.follower else None
