@@ -20,7 +20,7 @@ from yieldgrasp.beam import (
     tip_force_deflection_m,
     twist_angle_rad,
 )
-from yieldgrasp.exceptions import FailureUnreachableError
+from yieldgrasp.exceptions import FailureUnreachableError, ScenarioError
 
 
 def test_circle_section_against_quadrature():
@@ -236,3 +236,56 @@ def test_elastica_theory_rejects_end_moments(paper):
         assess_wrench(paper.beam, paper.limits, req, np.array([0, 10, 0, 1.0, 0, 0]))
     with pytest.raises(ScenarioError, match="beam_theory"):
         assess_wrench(paper.beam, paper.limits, dataclasses.replace(req, beam_theory="cubic"), np.zeros(6))
+
+
+@pytest.mark.parametrize("load", ["dead", "follower"])
+@pytest.mark.parametrize("force", [1.0, 30.0, 100.0, 200.0, 400.0])
+def test_elastica_shooting_agrees_with_scipys_solve_bvp(load, force):
+    """The shooting solver against scipy's collocation (tol 1e-10) on the paper's rod (EI = 12.65 N*m^2).
+
+    The follower at 400 N curls the tip past 120 deg, where solve_bvp runs out of mesh nodes: that case is
+    checked by statics and inextensibility instead (the root moment is the force times its arm).
+    """
+    from yieldgrasp.beam import _elastica_bvp, _elastica_shooting
+
+    s = np.linspace(0.0, 0.4, 401)
+    rows, residual = _elastica_shooting(0.4, 12.65, force, load, 400)
+    assert residual < 1e-12
+    if load == "follower" and force == 400.0:  # solve_bvp's failure there: the slow test below
+        x, y, th = rows[-1, :3]
+        assert rows[0, 3] == pytest.approx(force * (x * math.cos(th) + y * math.sin(th)), rel=1e-9)
+        assert np.linalg.norm(np.diff(rows[:, :2], axis=0), axis=1).sum() == pytest.approx(0.4, rel=1e-5)
+        return
+    ref, _ = _elastica_bvp(0.4, 12.65, force, load, s)
+    assert np.max(np.abs(rows[:, :3] - ref[:, :3])) <= 2e-12  # x, y (m) and theta (rad)
+    assert rows[0, 3] == pytest.approx(ref[0, 3], rel=1e-11)
+
+
+def test_elastica_step_halving_and_wrong_branches():
+    import yieldgrasp.beam as beam_module
+
+    coarse, _ = beam_module._elastica_shooting(0.4, 12.65, 100.0, "follower", 400)
+    kept = beam_module.ELASTICA_SUBSTEPS
+    try:
+        beam_module.ELASTICA_SUBSTEPS = 2 * kept
+        fine, _ = beam_module._elastica_shooting(0.4, 12.65, 100.0, "follower", 400)
+    finally:
+        beam_module.ELASTICA_SUBSTEPS = kept
+    assert np.max(np.abs(coarse[:, :2] - fine[:, :2])) < 1e-13 * 0.4
+    # At 3000 N Newton ends on an equilibrium that bends both ways (dead: the tip past 90 deg): refused.
+    for load in ("dead", "follower"):
+        assert beam_module._elastica_shooting(0.4, 12.65, 3000.0, load, 400) is None
+
+
+@pytest.mark.slow
+def test_elastica_beyond_both_solvers_is_an_error_not_a_shape():
+    """Where the shooting refuses its answer and solve_bvp exhausts its mesh (about 10 s): ScenarioError.
+
+    And the case the shooting solves and solve_bvp does not (the follower at 400 N, checked by statics above).
+    """
+    from yieldgrasp.beam import _elastica_bvp
+
+    with pytest.raises(ScenarioError, match="did not converge"):
+        cantilever_elastica(0.4, 12.65, 3000.0, "dead")
+    with pytest.raises(ScenarioError, match="did not converge"):
+        _elastica_bvp(0.4, 12.65, 400.0, "follower", np.linspace(0.0, 0.4, 401))

@@ -838,36 +838,100 @@ class Elastica:
     residual: float
 
 
-@functools.lru_cache(
-    maxsize=128
-)  # a run asks for the same elastica more than once (the summary, report.md): 0.12 s each
-def cantilever_elastica(length_m: float, bending_stiffness_n_m2: float, force_n: float, load: str = "dead") -> Elastica:
-    """Exact large-deflection shape of a clamped-free beam with an end force (inextensible, unshearable).
+#: RK4 steps of the shooting solver per output interval (401 points): halving the step moves the shape by 2e-14
+#: of the length at the paper's 100 N on its rod, 9e-13 at 400 N (tests/test_beam.py).
+ELASTICA_SUBSTEPS = 2
+#: Continuation steps of the shooting solver: one per this much of ``F l^2 / EI`` (the linear theory's 2 x tip
+#: angle); Newton from the linear guess wanders off the natural branch beyond about 5 (a dead 400 N on the paper's rod).
+ELASTICA_CONTINUATION_STEP = 2.0
 
-    Cached by value; the returned arrays are read-only.
 
-    Solves ``x' = cos(theta)``, ``y' = sin(theta)``, ``EI theta' = m``, ``m' = -(t x P)_z`` on [0, l] with
-    ``x = y = theta = 0`` at the root and ``m = 0`` at the tip; the end force P is ``F e_y`` (dead) or
-    ``F (-sin(theta_l), cos(theta_l))`` (follower, the tip angle a free parameter) (scipy ``solve_bvp``).
+def _elastica_rk4(length_m: float, k: float, u0: float, phi: float, n: int, path: bool):
+    """RK4 on ``theta' = u``, ``u' = -k cos(theta - phi)``, with the sensitivities to ``u0`` and ``phi``.
 
-    Args:
-        length_m: Beam length l (m).
-        bending_stiffness_n_m2: EI (N*m^2).
-        force_n: End force F (N).
-        load: ``dead`` or ``follower``.
+    ``x' = cos(theta)``, ``y' = sin(theta)`` ride along. Python floats: a 6-state scalar ODE costs less than
+    numpy's per-call overhead would.
 
     Returns:
-        The elastica.
+        (theta, u, dtheta/du0, du/du0, dtheta/dphi, du/dphi) at the tip, and the rows (x, y, theta, u) at the
+        ``n + 1`` output points when ``path``, else None.
     """
-    if load not in ("dead", "follower"):
-        raise ScenarioError(f"load mode {load!r} is not allowed: use 'dead' or 'follower'")
-    ei = bending_stiffness_n_m2
-    s = np.linspace(0.0, length_m, 401)
+    cos, sin = math.cos, math.sin
+    h = length_m / (n * ELASTICA_SUBSTEPS)
+    h2, h6 = 0.5 * h, h / 6.0
+
+    def f(th, u, a, b, c, d):
+        q = th - phi
+        ks = k * sin(q)
+        return u, -k * cos(q), b, ks * a, d, ks * (c - 1.0), cos(th), sin(th)
+
+    th, u, a, b, c, d, x, y = 0.0, u0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0
+    rows = [(0.0, 0.0, 0.0, u0)] if path else None
+    for _ in range(n):
+        for _ in range(ELASTICA_SUBSTEPS):  # written out: list comprehensions doubled the cost
+            p1 = f(th, u, a, b, c, d)
+            p2 = f(th + h2 * p1[0], u + h2 * p1[1], a + h2 * p1[2], b + h2 * p1[3], c + h2 * p1[4], d + h2 * p1[5])
+            p3 = f(th + h2 * p2[0], u + h2 * p2[1], a + h2 * p2[2], b + h2 * p2[3], c + h2 * p2[4], d + h2 * p2[5])
+            p4 = f(th + h * p3[0], u + h * p3[1], a + h * p3[2], b + h * p3[3], c + h * p3[4], d + h * p3[5])
+            th += h6 * (p1[0] + 2.0 * (p2[0] + p3[0]) + p4[0])
+            u += h6 * (p1[1] + 2.0 * (p2[1] + p3[1]) + p4[1])
+            a += h6 * (p1[2] + 2.0 * (p2[2] + p3[2]) + p4[2])
+            b += h6 * (p1[3] + 2.0 * (p2[3] + p3[3]) + p4[3])
+            c += h6 * (p1[4] + 2.0 * (p2[4] + p3[4]) + p4[4])
+            d += h6 * (p1[5] + 2.0 * (p2[5] + p3[5]) + p4[5])
+            x += h6 * (p1[6] + 2.0 * (p2[6] + p3[6]) + p4[6])
+            y += h6 * (p1[7] + 2.0 * (p2[7] + p3[7]) + p4[7])
+        if path:
+            rows.append((x, y, th, u))
+    return (th, u, a, b, c, d), rows
+
+
+def _elastica_shooting(length_m: float, ei: float, force_n: float, load: str, n: int):
+    """Root curvature (and, for a follower, the tip angle) by Newton on the tip conditions, with continuation.
+
+    Returns:
+        (rows (x, y, theta, m) at the n + 1 points, boundary residual), or None when Newton does not converge
+        (the caller falls back to ``solve_bvp``).
+    """
+    follower = load == "follower"
+    lam = force_n * length_m**2 / ei
+    steps = max(1, math.ceil(lam / ELASTICA_CONTINUATION_STEP))
+    u0, phi = 0.0, 0.0
+    for j in range(1, steps + 1):
+        k = force_n * j / steps / ei
+        if j == 1:  # the linear theory's root curvature and tip angle
+            u0, phi = k * length_m, (min(0.5 * k * length_m**2, 1.5) if follower else 0.0)
+        for _ in range(25):
+            (th, u, a, b, c, d), _rows = _elastica_rk4(length_m, k, u0, phi, n, False)
+            if follower:  # u(l) = 0 and theta(l) = phi
+                det = b * (c - 1.0) - d * a
+                du, dp = (u * (c - 1.0) - (th - phi) * d) / det, (b * (th - phi) - a * u) / det
+            else:
+                du, dp = u / b, 0.0
+            if not (math.isfinite(du) and math.isfinite(dp)):
+                return None
+            u0, phi = u0 - du, phi - dp
+            if abs(du) <= 1e-13 * abs(u0) and abs(dp) <= 1e-13:
+                break
+        else:
+            return None
+    (th, u, *_), rows = _elastica_rk4(length_m, force_n / ei, u0, phi, n, True)
+    arr = np.array(rows)
+    # The natural branch bends one way (m >= 0 along the beam), and a dead load turns the tip less than 90 deg;
+    # Newton can land on another equilibrium at large loads (the fallback then decides).
+    if np.min(arr[:, 3]) < -1e-9 * np.max(np.abs(arr[:, 3])) or (not follower and not 0.0 <= th < 0.5 * math.pi):
+        return None
+    arr[:, 3] *= ei  # curvature to moment
+    return arr, max(abs(u) * length_m, abs(th - phi) if follower else 0.0)
+
+
+def _elastica_bvp(length_m: float, ei: float, force_n: float, load: str, s: np.ndarray):
+    """The same boundary-value problem by scipy's ``solve_bvp`` (the fallback): rows (x, y, theta, m), residual."""
     lin_angle = force_n * length_m**2 / (2 * ei)
     theta_guess = lin_angle * (2 * s / length_m - (s / length_m) ** 2)
     y0 = np.vstack([s, lin_angle * s**2 / length_m, theta_guess, force_n * (length_m - s)])
 
-    from scipy.integrate import solve_bvp  # here: importing scipy.integrate costs 0.5 s at start-up
+    from scipy.integrate import solve_bvp  # here: importing scipy.integrate costs 0.16-0.5 s at start-up
 
     def rhs(_s, y, p):
         th = y[2]
@@ -880,27 +944,55 @@ def cantilever_elastica(length_m: float, bending_stiffness_n_m2: float, force_n:
             res.append(yb[2] - p[0])
         return np.array(res)
 
-    p0 = [min(lin_angle, 1.5)] if load == "follower" else []
     if load == "dead":
         sol = solve_bvp(lambda t, y: rhs(t, y, [0.0]), lambda a, b: bc(a, b, [0.0]), s, y0, tol=1e-10, max_nodes=100000)
     else:
-        sol = solve_bvp(rhs, bc, s, y0, p=p0, tol=1e-10, max_nodes=100000)
+        sol = solve_bvp(rhs, bc, s, y0, p=[min(lin_angle, 1.5)], tol=1e-10, max_nodes=100000)
     if not sol.success:
         raise ScenarioError(f"the elastica solver did not converge for F = {force_n} N ({sol.message})")
-    ys = sol.sol(s)
-    shape = ys[:2].T.copy()
-    for a in (s, shape):
-        a.setflags(write=False)
+    return sol.sol(s).T, float(np.max(np.abs(sol.rms_residuals)))
+
+
+@functools.lru_cache(maxsize=128)  # a run asks for the same elastica more than once (the summary, report.md)
+def cantilever_elastica(length_m: float, bending_stiffness_n_m2: float, force_n: float, load: str = "dead") -> Elastica:
+    """Exact large-deflection shape of a clamped-free beam with an end force (inextensible, unshearable).
+
+    Cached by value; the returned arrays are read-only.
+
+    Solves ``x' = cos(theta)``, ``y' = sin(theta)``, ``EI theta' = m``, ``m' = -(t x P)_z`` on [0, l] with
+    ``x = y = theta = 0`` at the root and ``m = 0`` at the tip; the end force P is ``F e_y`` (dead) or
+    ``F (-sin(theta_l), cos(theta_l))`` (follower, the tip angle a free parameter). By shooting: RK4 with the
+    sensitivities and Newton on the tip conditions, continued in the load (:func:`_elastica_shooting`, about
+    10 ms); scipy's ``solve_bvp`` (0.12 s, and 0.16-0.5 s to import) where that does not converge. The two agree
+    to 1e-13 of the length over the tested loads (tests/test_beam.py).
+
+    Args:
+        length_m: Beam length l (m).
+        bending_stiffness_n_m2: EI (N*m^2).
+        force_n: End force F (N).
+        load: ``dead`` or ``follower``.
+
+    Returns:
+        The elastica.
+    """
+    if load not in ("dead", "follower"):
+        raise ScenarioError(f"load mode {load!r} is not allowed: use 'dead' or 'follower'")
+    s = np.linspace(0.0, length_m, 401)
+    shot = _elastica_shooting(length_m, bending_stiffness_n_m2, force_n, load, s.size - 1)
+    ys, residual = shot if shot is not None else _elastica_bvp(length_m, bending_stiffness_n_m2, force_n, load, s)
+    shape = np.ascontiguousarray(ys[:, :2])
+    for arr in (s, shape):
+        arr.setflags(write=False)
     return Elastica(
         load=load,
         force_n=force_n,
-        axial_tip_m=float(ys[0, -1]),
-        transverse_tip_m=float(ys[1, -1]),
-        tip_angle_rad=float(ys[2, -1]),
-        root_moment_n_m=float(ys[3, 0]),
+        axial_tip_m=float(ys[-1, 0]),
+        transverse_tip_m=float(ys[-1, 1]),
+        tip_angle_rad=float(ys[-1, 2]),
+        root_moment_n_m=float(ys[0, 3]),
         arc_m=s,
         shape_m=shape,
-        residual=float(np.max(np.abs(sol.rms_residuals))),
+        residual=float(residual),
     )
 
 
