@@ -931,7 +931,7 @@ def _elastica_bvp(length_m: float, ei: float, force_n: float, load: str, s: np.n
     theta_guess = lin_angle * (2 * s / length_m - (s / length_m) ** 2)
     y0 = np.vstack([s, lin_angle * s**2 / length_m, theta_guess, force_n * (length_m - s)])
 
-    from scipy.integrate import solve_bvp  # here: importing scipy.integrate costs 0.16-0.5 s at start-up
+    from scipy.integrate import solve_bvp  # here: importing scipy.integrate costs 0.16-0.4 s
 
     def rhs(_s, y, p):
         th = y[2]
@@ -962,9 +962,11 @@ def cantilever_elastica(length_m: float, bending_stiffness_n_m2: float, force_n:
     Solves ``x' = cos(theta)``, ``y' = sin(theta)``, ``EI theta' = m``, ``m' = -(t x P)_z`` on [0, l] with
     ``x = y = theta = 0`` at the root and ``m = 0`` at the tip; the end force P is ``F e_y`` (dead) or
     ``F (-sin(theta_l), cos(theta_l))`` (follower, the tip angle a free parameter). By shooting: RK4 with the
-    sensitivities and Newton on the tip conditions, continued in the load (:func:`_elastica_shooting`, about
-    10 ms); scipy's ``solve_bvp`` (0.12 s, and 0.16-0.5 s to import) where that does not converge. The two agree
-    to 1e-13 of the length over the tested loads (tests/test_beam.py).
+    sensitivities and Newton on the tip conditions, continued in the load (:func:`_elastica_shooting`, 7.5 ms
+    on the paper's rod at 100 N); scipy's ``solve_bvp`` (12 ms warm, 50 ms the first call, and 0.16-0.4 s to
+    import scipy.integrate) where that does not converge or lands off the natural branch. The two agree to 2e-12
+    m over the tested loads (tests/test_beam.py); the shooting also solves the follower at 400 N, where
+    ``solve_bvp`` runs out of mesh nodes.
 
     Args:
         length_m: Beam length l (m).
