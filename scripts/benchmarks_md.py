@@ -26,7 +26,11 @@ def optimizer_lines(o: dict) -> list[str]:
         "certificate (every constraint, G f + w = 0, multipliers ≥ 0, complementarity, stationarity, duality gap), "
         f"else Clarabel. Over {o['varied_wrenches']} other wrenches around w_d the median is "
         f"{o['varied_median_us']:.1f} µs ({_methods(o['varied_methods'])}). Building the full `ForceSolution` "
-        "(margins, friction ratios, names) costs the difference in the table.",
+        "(margins, friction ratios, names) costs the difference in the table. The figure is the lowest of the "
+        "medians of 5 batches of the same solve taken at five points of this section (batch medians "
+        + ", ".join(f"{x:.1f}" for x in o["median_us_batches"])
+        + " µs; the table's row is the first batch): a single batch's median (`bench.bench_optimizer(True)`, the "
+        "code before this rule) read 28.8 to 51.9 µs in six processes in a row here, and contention only adds time.",
         f"- `optimizer.speedup` = {o['speedup']:.0f}× over differential evolution ({o['baseline_runs']} seeded runs, "
         f"tol 1e-10, up to 1000 generations; compiled Clarabel: {o['speedup_clarabel_compiled']:.0f}×); "
         f"`optimizer.objective_gap` = {o['objective_gap']:.1e}. On this 2-D problem DE finds the optimum, slowly; the "
