@@ -9,9 +9,10 @@ wherever the beam takes it. Nothing here is tuned to make a check pass: the torq
 
 The parts: the plan's controls and load are a :class:`~yieldgrasp.hooks.Hook` (:class:`PlanLoad`); the beam is
 read through :class:`~yieldgrasp.simbeam.SimulatedBeam` (the flex rod); contacts through
-:class:`~yieldgrasp.contacts.ContactReader`; samples go into preallocated arrays and become a
-:class:`~yieldgrasp.timeseries.Timeseries`; :mod:`yieldgrasp.guards` stops a diverging run; :mod:`yieldgrasp.checks`
-judges the result.
+:class:`~yieldgrasp.contacts.ContactReader`. A sample only copies (the beam's raw state rows, contact captures,
+MuJoCo's state) into preallocated arrays; batches of samples become readings (:meth:`_Recorder._derive`) and in the
+end a :class:`~yieldgrasp.timeseries.Timeseries`; :mod:`yieldgrasp.guards` stops a diverging run;
+:mod:`yieldgrasp.checks` judges the result.
 """
 
 from __future__ import annotations
