@@ -151,8 +151,26 @@ class PlotProcess:
         return self._pool.submit(plot_pngs, timeseries, meta)
 
     def close(self) -> None:
-        """Let the process go (without waiting for it)."""
-        self._pool.shutdown(wait=False, cancel_futures=True)
+        """Stop the process (its plots are collected, or no longer wanted) and the pool's manager thread.
+
+        ``shutdown(wait=True)`` would wait about 180 ms for the worker's own teardown (matplotlib loaded);
+        ``shutdown(wait=False)`` alone leaves the manager thread running into interpreter exit, where Python 3.11's
+        exit hook can write to the wake-up pipe that thread is closing ("OSError: [Errno 9] Bad file descriptor"
+        printed as a traceback after the CLI's own error, seen once in CI; the CPython issues around
+        ``shutdown(wait=False)``, python/cpython#83279 and #132969). Terminating the worker and joining the thread
+        takes about 8 ms. The pool's ``_processes`` and ``_executor_manager_thread`` are private: where a Python
+        lacks them, this is the plain ``shutdown(wait=False)``.
+        """
+        pool = self._pool
+        workers = list((getattr(pool, "_processes", None) or {}).values())
+        manager = getattr(pool, "_executor_manager_thread", None)
+        pool.shutdown(wait=False, cancel_futures=True)
+        for worker in workers:
+            worker.terminate()
+        for worker in workers:
+            worker.join(1.0)
+        if manager is not None:
+            manager.join(1.0)
 
 
 def _plot_process_start() -> None:
