@@ -187,3 +187,20 @@ def test_samples_without_contacts_read_zeros_between_others():
     assert not force[[0, 2]].any() and not pen[[0, 2]].any()
     assert np.array_equal(force[1], alone[0]) and pen[1] == pen_alone[0] and np.abs(alone).max() > 1.0
     assert reader.group_forces([reader.capture(empty)] * 2)[0].shape == (2, len(reader.groups), 3)
+
+
+def test_the_per_sample_writer_any_beam_can_use_reads_the_same():
+    """``simbeam.per_sample_state_writer`` (the form for a beam without batch formulas) against the fibre beam's
+    batch readings on the same states."""
+    from yieldgrasp.simbeam import per_sample_readings, per_sample_state_writer
+
+    _, beam, datas = _stepped_states(make_plan(load_scenario("paper")))
+    width, _ = per_sample_state_writer(beam, datas[0], beam.spec.segments)
+    rows = np.zeros((len(datas), width))
+    for row, d in zip(rows, datas, strict=True):
+        per_sample_state_writer(beam, d, beam.spec.segments)[1](row)
+    ref, got = per_sample_readings(rows), beam.readings(_rows(beam, datas))
+    for key in ("station_tangent", "twist_rad", "root_moment_n_m", "root_torque_n_m", "edge_strain_max"):
+        a, b = getattr(ref, key), getattr(got, key)
+        assert np.max(np.abs(a - b)) <= 1e-12 * max(float(np.max(np.abs(a))), 1e-300), key
+    assert np.array_equal(ref.yielded_joints, got.yielded_joints) and got.yielded_joints.any()

@@ -34,7 +34,7 @@ import numpy as np
 
 from yieldgrasp.beam import CRITERION_SHEAR_FACTOR, Beam, Section
 from yieldgrasp.exceptions import ScenarioError
-from yieldgrasp.simbeam import BeamReadings, StateWriter, per_sample_readings, per_sample_state_writer
+from yieldgrasp.simbeam import BeamReadings, StateWriter
 
 #: Visual group of the fibre and ring tendons: 3 is hidden by MuJoCo's default visual options (thousands of lines).
 TENDON_GROUP = 3
@@ -620,13 +620,79 @@ class FibreBeam:
             return np.zeros((self.spec.segments, 0))
         return self._plastic_shift(data, self.fibre_tendons) / self.ds_m
 
+    def _state_layout(self) -> dict[str, tuple[int, int]]:
+        """Column ranges of a :meth:`state_writer` row."""
+        n, widths = self.spec.segments, {}
+        inside = int(np.count_nonzero(self.joint_station_m < self.station_axial_m))
+        k = 2 * (self.fibre_tendons.size + self.ring_tendons.size)
+        start = 0
+        for key, width in (("tangent", 3), ("twist", inside), ("spring", 5), ("joints", 3 * n), ("plastic", k)):
+            widths[key] = (start, start + width)
+            start += width
+        return widths
+
     def state_writer(self, data: mujoco.MjData) -> tuple[int, StateWriter]:
-        """The readings themselves per sample (:func:`~yieldgrasp.simbeam.per_sample_state_writer`)."""
-        return per_sample_state_writer(self, data, int(self.yielded_joints(data).size))
+        """Rows of the raw state the readings come from, gathered from ``data``.
+
+        The station segment's axis (its frame's first column), the twist hinges up to the station, the spring
+        forces of the first two joints' hinges, the joints' positions and the plastic state of every fibre and
+        ring tendon. The readings themselves cost about 45 us per sample; the gathers a fifth of that.
+        """
+        if self._station_body is None:
+            self._station_body = self._segment_body(self.beam.grasp_station_m)
+        lay = self._state_layout()
+        body, tw = self._station_body, self.qpos["tw"][self.joint_station_m < self.station_axial_m]
+        spring = np.array(
+            [self.dof["by"][0], self.dof["by"][1], self.dof["bz"][0], self.dof["bz"][1], self.dof["tw"][0]]
+        )
+        tendons = np.concatenate([self.fibre_tendons.ravel(), self.ring_tendons.ravel()])
+        adr = self.model.tendon_plasticadr[tendons]
+        plastic_idx = np.concatenate([adr, adr + 1])
+        xmat, xpos, qpos, qfrc, plastic, bodies = (
+            data.xmat,
+            data.xpos,
+            data.qpos,
+            data.qfrc_spring,
+            data.plastic,
+            self.bodies,
+        )
+        s = {key: slice(*r) for key, r in lay.items()}
+
+        def write(row: np.ndarray) -> None:
+            row[s["tangent"]] = xmat[body, [0, 3, 6]]
+            row[s["twist"]] = qpos[tw]
+            row[s["spring"]] = qfrc[spring]
+            row[s["joints"]] = xpos[bodies].reshape(-1)
+            row[s["plastic"]] = plastic[plastic_idx]
+
+        return lay["plastic"][1], write
 
     def readings(self, states: np.ndarray) -> BeamReadings:
-        """Rows of :meth:`state_writer` as readings."""
-        return per_sample_readings(states)
+        """The per-sample methods' formulas on rows of :meth:`state_writer`, all samples at once."""
+        st = np.asarray(states, dtype=float)
+        lay = {key: slice(*r) for key, r in self._state_layout().items()}
+        T, n = st.shape[0], self.spec.segments
+        spring = st[:, lay["spring"]]
+        moment = -np.stack([spring[:, [0, 1]], spring[:, [2, 3]]], axis=2)  # (T, joints 0-1, by/bz)
+        pts = st[:, lay["joints"]].reshape(T, n, 3)
+        strain = np.max(np.abs(np.linalg.norm(np.diff(pts, axis=1), axis=2) / self.ds_m - 1.0), axis=1)
+        plastic = st[:, lay["plastic"]]
+        half = plastic.shape[1] // 2
+        shift = 0.5 * (plastic[:, :half] + plastic[:, half:])
+        nf = self.fibre_tendons.size
+        yielded = np.zeros((T, n), dtype=bool)
+        for part, tendons in ((shift[:, :nf] / self.ds_m, self.fibre_tendons), (shift[:, nf:], self.ring_tendons)):
+            if tendons.size:
+                rows = part.reshape(T, *tendons.shape)
+                yielded[:, : tendons.shape[0]] |= np.any(np.abs(rows) > 0.0, axis=2)
+        return BeamReadings(
+            station_tangent=st[:, lay["tangent"]],
+            twist_rad=np.sum(st[:, lay["twist"]], axis=1),
+            root_moment_n_m=1.5 * moment[:, 0] - 0.5 * moment[:, 1],
+            root_torque_n_m=-spring[:, 4],
+            edge_strain_max=strain,
+            yielded_joints=yielded,
+        )
 
     def yielded_joints(self, data: mujoco.MjData) -> np.ndarray:
         """Joints with a yielded fibre or shear ring, shape (N,) bool."""

@@ -304,7 +304,7 @@ class _Recorder:
     A sample only copies (MuJoCo's state, the beam's raw state, the contacts); :meth:`_derive` turns batches of
     rows into readings, contact forces per planned contact and the batch guards. In the step loop, where caches
     are cold after every ``mj_step``, each numpy call costs several times its isolated price: reducing per
-    sample made the sampler 5 % of the rollout at 162 vertices, copying makes it 1.3 % (docs/benchmarks.md).
+    sample made the sampler 5 % of the rollout at 162 vertices, copying makes it 2.6 % (docs/benchmarks.md).
     """
 
     def __init__(
