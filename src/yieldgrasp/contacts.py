@@ -115,7 +115,9 @@ class ContactSeries:
 
 
 class ContactReader:
-    """Maps MuJoCo contacts to geom groups: :meth:`read` per sample (cheap), :meth:`summarise` once at the end.
+    """Maps MuJoCo contacts to geom groups: :meth:`capture` per sample, the arithmetic over many samples at once.
+
+    :meth:`capture` only copies; :meth:`rows`, :meth:`group_forces` and :meth:`summarise` read the captures.
 
     Args:
         model: The compiled scene.
@@ -160,7 +162,7 @@ class ContactReader:
         """Which contacts count, their groups, signs and ``efc`` addresses: cached while the contact set stays.
 
         Keyed by the bytes of ``geom``, ``flex``, ``efc_address`` and ``dim`` (a contact set changes rarely
-        between samples; rebuilding it was half of :meth:`read`).
+        between samples; rebuilding it was half of the per-sample reading this replaced).
         """
         geom = con.geom
         adr_all, dim_all = con.efc_address, con.dim

@@ -214,8 +214,7 @@ class PlanLoad(Hook):
         self.tau_close, self.tau_plan = plan.closing_torques_n_m, plan.torques_n_m
         self.wrench = np.asarray(plan.task_wrench, dtype=float)
         self.R = OBJECT_TO_WORLD.copy()
-        self._y0 = OBJECT_TO_WORLD[:, 1].copy()
-        self._y0_floats = tuple(self._y0.tolist())
+        self._y0_floats = tuple(OBJECT_TO_WORLD[:, 1].tolist())  # the object frame's y, kept normal to the tangent
         self.a = self.s = -1.0
         self._w = [0.0] * 6
         self.point = np.zeros(3)
@@ -233,16 +232,14 @@ class PlanLoad(Hook):
         self._sv = views(d) if self._v is None and views is not None else None
         self._ctrl, self._qfrc = d.ctrl, d.qfrc_applied
 
-    def _frame(self, z: np.ndarray) -> None:
-        """The load frame ``R = [y x z, y, z]`` for a unit tangent ``z`` (an array), into :attr:`R`."""
-        self._frame_floats(*z.tolist())
-
     def _frame_floats(self, z0: float, z1: float, z2: float) -> tuple[float, ...]:
-        """:meth:`_frame` on Python floats; returns R row-major (9 floats).
+        """The load frame ``R = [y x z, y, z]`` for a unit tangent z, into :attr:`R`; returns R row-major (9 floats).
 
-        The same arithmetic as ``y = y0 - (y0 . z) z`` normalised by the square root of its dot product and
-        ``x = y x z`` with numpy, term for term (the rollout is bit-identical to the numpy form): numpy's
-        per-call cost on 3-vectors made the per-step frame 14 % of the rollout's Python time, floats a fifth.
+        ``y = y0 - (y0 . z) z`` normalised, ``x = y x z``: the numpy form's formulas with its dot products summed
+        left to right (numpy's may round the last bit otherwise, which MuJoCo's contacts amplify: check figures
+        near zero moved by up to 7e-4 of themselves, no verdict changed, ``scripts/check_figures.py``). numpy's
+        per-call cost on 3-vectors made the per-step frame 14 % of the rollout's Python time; on floats the whole
+        hook costs 5 us a step instead of 12 (timed alone).
         """
         c0, c1, c2 = self._y0_floats
         c = c0 * z0 + c1 * z1 + c2 * z2
