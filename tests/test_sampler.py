@@ -34,14 +34,46 @@ def _stepped_states(plan, steps=(300, 900, 1500, 1800)):
     return scene, beam, out
 
 
-def _per_sample(beam, datas):
+def _reference(scene, beam, d):
+    """The readings of one state from MuJoCo's arrays directly, by the definitions (not the beam's code)."""
+    m = scene.model
+    if scene.fibre_beam is None:  # the flex rod: vertices, twist angle plus reference twists
+        from yieldgrasp.flexrod import rod_curvature, rod_twist_rad
+
+        v = d.flexvert_xpos[m.flex_vertadr[scene.flex_id] :][: m.flex_vertnum[scene.flex_id]]
+        z = v[beam.edge + 1] - v[beam.edge]
+        twist = rod_twist_rad(m, d, scene.flex_id, beam.twist_qpos)
+        k = rod_curvature(v[:4], beam.rest[:4])
+        lengths = np.linalg.norm(np.diff(v, axis=0), axis=1)
+        return {
+            "station_tangent": z / np.linalg.norm(z),
+            "twist_rad": twist,
+            "root_moment_n_m": beam.ei * (beam.axes @ (1.5 * k[0] - 0.5 * k[1])),
+            "root_torque_n_m": beam.gj * twist / beam.station_axial_m,
+            "edge_strain_max": np.max(np.abs(lengths / beam.rest_len - 1.0)),
+        }
+    inside = beam.joint_station_m < beam.station_axial_m  # the fibre beam: hinges, springs, joint positions
+    spring = -np.column_stack([d.qfrc_spring[beam.dof["by"]], d.qfrc_spring[beam.dof["bz"]]])
+    lengths = np.linalg.norm(np.diff(d.xpos[beam.bodies], axis=0), axis=1)
+    body = beam._segment_body(beam.station_axial_m)
     return {
-        "station_tangent": np.array([beam.station_tangent(d) for d in datas]),
-        "twist_rad": np.array([beam.twist_rad(d) for d in datas]),
-        "root_moment_n_m": np.array([beam.root_moment_n_m(d) for d in datas]),
-        "root_torque_n_m": np.array([beam.root_torque_n_m(d) for d in datas]),
-        "edge_strain_max": np.array([beam.edge_strain_max(d) for d in datas]),
+        "station_tangent": d.xmat[body].reshape(3, 3)[:, 0],
+        "twist_rad": np.sum(d.qpos[beam.qpos["tw"][inside]]),
+        "root_moment_n_m": 1.5 * spring[0] - 0.5 * spring[1],
+        "root_torque_n_m": -d.qfrc_spring[beam.dof["tw"][0]],
+        "edge_strain_max": np.max(np.abs(lengths / beam.ds_m - 1.0)),
     }
+
+
+def _yielded_reference(beam, d):
+    """Joints whose fibre or ring tendons carry a plastic shift, from mjData.plastic (fibre beam)."""
+    out = np.zeros(beam.spec.segments, dtype=bool)
+    for tendons in (beam.fibre_tendons, beam.ring_tendons):
+        if tendons.size:
+            adr = beam.model.tendon_plasticadr[tendons]
+            shift = 0.5 * (d.plastic[adr] + d.plastic[adr + 1])
+            out[: tendons.shape[0]] |= np.any(shift != 0.0, axis=1)
+    return out
 
 
 def _rows(beam, datas):
@@ -52,23 +84,29 @@ def _rows(beam, datas):
     return rows
 
 
-@pytest.mark.parametrize("name", ["paper-elastic", "paper"])  # the flex rod (batch formulas) and the fibre beam
-def test_batch_readings_are_the_per_sample_methods(name):
-    """To round-off: the flex rod's batch sums and norms may round differently from the 3-vector dot products."""
-    _, beam, datas = _stepped_states(make_plan(load_scenario(name)))
+@pytest.mark.parametrize("name", ["paper-elastic", "paper"])  # the flex rod and the fibre beam
+def test_batch_readings_against_the_definitions(name):
+    """Each reading against MuJoCo's arrays read by the definitions, at four loaded states; the per-sample
+    methods are the same formulas on one row. To round-off (batch sums and norms may round otherwise)."""
+    plan = make_plan(load_scenario(name))
+    scene, beam, datas = _stepped_states(plan)
     got = beam.readings(_rows(beam, datas))
-    for key, ref in _per_sample(beam, datas).items():
+    refs = [_reference(scene, beam, d) for d in datas]
+    for key in refs[0]:
+        ref = np.array([r[key] for r in refs])
         value = getattr(got, key)
         scale = max(float(np.max(np.abs(ref))), 1e-300)
         assert value.shape == ref.shape, key
         assert np.max(np.abs(value - ref)) <= 1e-12 * scale, key
+        one = np.array([getattr(beam, key)(d) for d in datas])  # the per-sample method, on one row
+        assert np.max(np.abs(one - ref)) <= 1e-12 * scale, key
     assert float(np.max(np.abs(got.root_moment_n_m))) > 1.0  # loaded: the comparison is not of zeros
-    yielded = np.array([beam.yielded_joints(d) for d in datas]) if hasattr(beam, "yielded_joints") else None
     assert got.yielded_joints.dtype == bool
-    if yielded is None:
+    if scene.fibre_beam is None:
         assert got.yielded_joints.shape == (len(datas), 0)
     else:
-        assert np.array_equal(got.yielded_joints, yielded)
+        ref = np.array([_yielded_reference(beam, d) for d in datas])
+        assert np.array_equal(got.yielded_joints, ref) and ref.any() and not ref[0].any()  # yields on the way
 
 
 def test_state_rows_are_copies_not_views():
@@ -187,20 +225,3 @@ def test_samples_without_contacts_read_zeros_between_others():
     assert not force[[0, 2]].any() and not pen[[0, 2]].any()
     assert np.array_equal(force[1], alone[0]) and pen[1] == pen_alone[0] and np.abs(alone).max() > 1.0
     assert reader.group_forces([reader.capture(empty)] * 2)[0].shape == (2, len(reader.groups), 3)
-
-
-def test_the_per_sample_writer_any_beam_can_use_reads_the_same():
-    """``simbeam.per_sample_state_writer`` (the form for a beam without batch formulas) against the fibre beam's
-    batch readings on the same states."""
-    from yieldgrasp.simbeam import per_sample_readings, per_sample_state_writer
-
-    _, beam, datas = _stepped_states(make_plan(load_scenario("paper")))
-    width, _ = per_sample_state_writer(beam, datas[0], beam.spec.segments)
-    rows = np.zeros((len(datas), width))
-    for row, d in zip(rows, datas, strict=True):
-        per_sample_state_writer(beam, d, beam.spec.segments)[1](row)
-    ref, got = per_sample_readings(rows), beam.readings(_rows(beam, datas))
-    for key in ("station_tangent", "twist_rad", "root_moment_n_m", "root_torque_n_m", "edge_strain_max"):
-        a, b = getattr(ref, key), getattr(got, key)
-        assert np.max(np.abs(a - b)) <= 1e-12 * max(float(np.max(np.abs(a))), 1e-300), key
-    assert np.array_equal(ref.yielded_joints, got.yielded_joints) and got.yielded_joints.any()

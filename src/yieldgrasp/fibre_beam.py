@@ -34,7 +34,7 @@ import numpy as np
 
 from yieldgrasp.beam import CRITERION_SHEAR_FACTOR, Beam, Section
 from yieldgrasp.exceptions import ScenarioError
-from yieldgrasp.simbeam import BeamReadings, StateWriter
+from yieldgrasp.simbeam import BeamReadings, StateWriter, read_now
 
 #: Visual group of the fibre and ring tendons: 3 is hidden by MuJoCo's default visual options (thousands of lines).
 TENDON_GROUP = 3
@@ -559,8 +559,7 @@ class FibreBeam:
 
     def twist_rad(self, data: mujoco.MjData) -> float:
         """Twist of the grasp station: the sum of the twist hinges between it and the root (rad)."""
-        inside = self.joint_station_m < self.station_axial_m
-        return float(np.sum(data.qpos[self.qpos["tw"][inside]]))
+        return float(read_now(self, data).twist_rad[0])
 
     def residual_twist_rad(self, data: mujoco.MjData) -> float:
         """Twist of the beam's end, the sum of every twist hinge (rad); after unloading: the residual twist."""
@@ -568,8 +567,7 @@ class FibreBeam:
 
     def edge_strain_max(self, data: mujoco.MjData) -> float:
         """Largest relative change of a segment's length between joints (rigid segments: round-off only)."""
-        pts = self.centerline_m(data)[1:-1]
-        return float(np.max(np.abs(np.linalg.norm(np.diff(pts, axis=0), axis=1) / self.ds_m - 1.0)))
+        return float(read_now(self, data).edge_strain_max[0])
 
     # --- internal forces ------------------------------------------------------------------------------------
     def joint_moment_n_m(self, data: mujoco.MjData) -> np.ndarray:
@@ -586,12 +584,11 @@ class FibreBeam:
         The joints carry it at s = ds/2 and 3 ds/2; extrapolated linearly to the clamp (exact for an end load at
         small slopes), as :class:`yieldgrasp.flexrod.FlexRod` does from its curvature.
         """
-        m = self.joint_moment_n_m(data)
-        return 1.5 * m[0] - 0.5 * m[1]
+        return read_now(self, data).root_moment_n_m[0]
 
     def root_torque_n_m(self, data: mujoco.MjData) -> float:
         """Torque about the axis at the first joint (N*m): uniform up to the grasp with an end load."""
-        return float(self.joint_torque_n_m(data)[0])
+        return float(read_now(self, data).root_torque_n_m[0])
 
     # --- plasticity -----------------------------------------------------------------------------------------
     def plastic_curvature_per_m(self, data: mujoco.MjData) -> np.ndarray:
@@ -668,7 +665,7 @@ class FibreBeam:
         return lay["plastic"][1], write
 
     def readings(self, states: np.ndarray) -> BeamReadings:
-        """The per-sample methods' formulas on rows of :meth:`state_writer`, all samples at once."""
+        """Tangent, twist, root moment and torque, strain and yielded joints of rows of :meth:`state_writer`."""
         st = np.asarray(states, dtype=float)
         lay = {key: slice(*r) for key, r in self._state_layout().items()}
         T, n = st.shape[0], self.spec.segments
@@ -696,10 +693,7 @@ class FibreBeam:
 
     def yielded_joints(self, data: mujoco.MjData) -> np.ndarray:
         """Joints with a yielded fibre or shear ring, shape (N,) bool."""
-        out = np.any(np.abs(self.fibre_plastic_strain(data)) > 0.0, axis=1)
-        if self.ring_tendons.size:
-            out |= np.any(np.abs(self._plastic_shift(data, self.ring_tendons)) > 0.0, axis=1)
-        return out
+        return read_now(self, data).yielded_joints[0]
 
     def yielded_length_m(self, data: mujoco.MjData) -> float:
         """Length from the root to the end of the last yielded interval's midpoint-plus-half (m)."""

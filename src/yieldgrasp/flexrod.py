@@ -8,13 +8,11 @@ length), twist from the last edge's material angle plus the reference twists MuJ
 
 from __future__ import annotations
 
-import math
-
 import mujoco
 import numpy as np
 
 from yieldgrasp.exceptions import SimulationError
-from yieldgrasp.simbeam import BeamReadings, StateWriter
+from yieldgrasp.simbeam import BeamReadings, StateWriter, read_now
 
 #: Largest relative difference between the scenario's grasp station and the simulated one (the centre of the
 #: nearest rod edge): the rod's own accuracy against the elastica at the default resolution (docs/beam-model.md).
@@ -141,8 +139,6 @@ class FlexRod:
         self.axes = np.asarray(section_axes_world, dtype=float)
         self._v0 = int(model.flex_vertadr[flex_id])
         self._v1 = self._v0 + int(model.flex_vertnum[flex_id])
-        r = self.rest
-        self._voronoi = (0.5 * ((r[1] - r[0]) + (r[2] - r[1])), 0.5 * ((r[2] - r[1]) + (r[3] - r[2])))
         nedge, nvert = int(model.flex_edgenum[flex_id]), int(model.flex_vertnum[flex_id])
         adr = int(model.flex_plasticadr[flex_id]) + 6 * nedge
         self._ref = slice(adr, adr + nvert - 2) if model.nplastic else slice(0, 0)
@@ -159,46 +155,32 @@ class FlexRod:
 
     def station_tangent(self, data: mujoco.MjData) -> np.ndarray:
         """Unit direction of the station edge, world, shape (3,)."""
-        v = data.flexvert_xpos
-        e = self._v0 + self.edge
-        z = v[e + 1] - v[e]
-        return z / math.sqrt(z @ z)
+        return read_now(self, data).station_tangent[0]
 
     def twist_rad(self, data: mujoco.MjData) -> float:
         """Twist of the last edge (beyond the station nothing twists the rod) relative to the clamp (rad).
 
-        :func:`rod_twist_rad` with the reference-twist slice found once.
+        The last edge's material angle plus the reference twists, as :func:`rod_twist_rad`.
         """
-        return float(data.qpos[self.twist_qpos] + np.sum(data.plastic[self._ref]))
+        return float(read_now(self, data).twist_rad[0])
 
     def root_moment_n_m(self, data: mujoco.MjData) -> np.ndarray:
         """E I times the curvature at vertices 1 and 2 (s = h/2, 3h/2) extrapolated linearly to the clamp.
 
         Exact for an end load at small slopes, O(h^2) otherwise. Shape (2,), about the section's x and y (N*m).
-        :func:`rod_curvature`'s formula on the first four vertices, in scalars (a sample's cost).
         """
-        p = data.flexvert_xpos[self._v0 : self._v0 + 4].tolist()
-        e = [[q[0] - r[0], q[1] - r[1], q[2] - r[2]] for r, q in zip(p[:-1], p[1:], strict=True)]
-        k = []
-        for (a0, a1, a2), (b0, b1, b2), vor in zip(e[:-1], e[1:], self._voronoi, strict=True):
-            denom = math.sqrt(a0 * a0 + a1 * a1 + a2 * a2) * math.sqrt(b0 * b0 + b1 * b1 + b2 * b2)
-            denom = (denom + (a0 * b0 + a1 * b1 + a2 * b2)) * vor
-            k.append(np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0]) * (2.0 / denom))
-        return self.ei * (self.axes @ (1.5 * k[0] - 0.5 * k[1]))
+        return read_now(self, data).root_moment_n_m[0]
 
     def root_torque_n_m(self, data: mujoco.MjData) -> float:
         """G J times the twist per length between the clamp and the station (N*m).
 
         Nothing loads the rod's axis between them, so the torque is uniform there.
         """
-        return self.gj * self.twist_rad(data) / self.station_axial_m
+        return float(read_now(self, data).root_torque_n_m[0])
 
     def edge_strain_max(self, data: mujoco.MjData) -> float:
         """Largest |edge length / rest length - 1|."""
-        v = data.flexvert_xpos[self._v0 : self._v1]
-        e = v[1:] - v[:-1]
-        lengths = np.sqrt(np.einsum("ij,ij->i", e, e))
-        return float(np.max(np.abs(lengths / self.rest_len - 1.0)))
+        return float(read_now(self, data).edge_strain_max[0])
 
     def state_writer(self, data: mujoco.MjData) -> tuple[int, StateWriter]:
         """Rows of the vertex positions (3 k), the last edge's twist angle and the reference twists (k - 2).
@@ -221,7 +203,7 @@ class FlexRod:
         return width, write
 
     def readings(self, states: np.ndarray) -> BeamReadings:
-        """The per-sample methods' formulas on rows of :meth:`state_writer`, all samples at once."""
+        """Tangent, twist, root moment and torque, strain of rows of :meth:`state_writer`, all samples at once."""
         s = np.asarray(states, dtype=float)
         k = self._v1 - self._v0
         v = s[:, : 3 * k].reshape(-1, k, 3)

@@ -44,6 +44,7 @@ from yieldgrasp.hooks import Hook, HookList
 from yieldgrasp.model import OBJECT_TO_WORLD, SERVO_STIFFNESS_N_M_RAD, SceneModel, build_scene, station_edge
 from yieldgrasp.phases import PhaseSchedule, smoothstep  # noqa: F401
 from yieldgrasp.plan import Plan
+from yieldgrasp.simbeam import read_now
 from yieldgrasp.timeseries import Timeseries
 
 #: The hold also ends on a steady creep: the beam static, and the contact-force change over the last stop window
@@ -333,9 +334,7 @@ class _Recorder:
             phase_of or PhaseSchedule.from_settings(scn.simulation).phase_name,
         )
         width, self._write_beam = beam.state_writer(d)
-        first = np.zeros((1, width))
-        self._write_beam(first[0])
-        joints = int(beam.readings(first).yielded_joints.shape[1])  # the beam says how many joints it reports
+        joints = int(read_now(beam, d).yielded_joints.shape[1])  # the beam says how many joints it reports
         n, nu, nm = g.n_contacts, scene.model.nu, scene.model.nq
         raw = {
             "scalars": (4,), "R_obj": (9,), "origin": (3,), "R_load": (3, 3), "tip_position_m": (3,), "ctrl": (nu,),

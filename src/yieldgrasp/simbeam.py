@@ -79,33 +79,16 @@ class SimulatedBeam(Protocol):
         """The width of one sample's raw state and a function that copies it out of ``data`` into a row.
 
         The rollout samples with it (a copy costs less than the readings) and turns the rows into readings
-        with :meth:`readings` in batches; :func:`per_sample_state_writer` is the form for any beam.
+        with :meth:`readings` in batches; the per-sample methods are those formulas on one row (:func:`read_now`).
         """
 
     def readings(self, states: np.ndarray) -> BeamReadings:
         """The readings of rows written by :meth:`state_writer`, shape (T, width)."""
 
 
-def per_sample_state_writer(beam: SimulatedBeam, data: mujoco.MjData, joints: int) -> tuple[int, StateWriter]:
-    """A :meth:`SimulatedBeam.state_writer` that stores the readings themselves (a beam read per sample).
-
-    Row layout: tangent (3), twist, root moment (2), root torque, edge strain, yielded flags (``joints``).
-    """
-    yielded = getattr(beam, "yielded_joints", None)
-
-    def write(row: np.ndarray) -> None:
-        row[:3] = beam.station_tangent(data)
-        row[3] = beam.twist_rad(data)
-        row[4:6] = beam.root_moment_n_m(data)
-        row[6] = beam.root_torque_n_m(data)
-        row[7] = beam.edge_strain_max(data)
-        if joints:
-            row[8:] = yielded(data)
-
-    return 8 + joints, write
-
-
-def per_sample_readings(states: np.ndarray) -> BeamReadings:
-    """:meth:`SimulatedBeam.readings` of rows written by :func:`per_sample_state_writer`."""
-    s = np.asarray(states, dtype=float)
-    return BeamReadings(s[:, :3], s[:, 3], s[:, 4:6], s[:, 6], s[:, 7], s[:, 8:] > 0.5)
+def read_now(beam: SimulatedBeam, data: mujoco.MjData) -> BeamReadings:
+    """The readings of ``data`` now (one row): how a beam's per-sample methods share its batch formulas."""
+    width, write = beam.state_writer(data)
+    row = np.zeros((1, width))
+    write(row[0])
+    return beam.readings(row)
