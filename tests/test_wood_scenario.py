@@ -78,11 +78,7 @@ def test_branch_plans_on_the_compression_side():
     ],
 )
 def test_orthotropic_validation(edits, expect):
-    text = BRANCH
-    for key, value in edits.items():
-        text = _set(text, key, value)
-    with pytest.raises(ScenarioError, match=expect):
-        parse_scenario(text)
+    _refused(BRANCH, edits, expect)
 
 
 @pytest.mark.parametrize(
@@ -96,7 +92,11 @@ def test_orthotropic_validation(edits, expect):
     ],
 )
 def test_isotropic_validation(edits, expect):
-    text = PAPER
+    _refused(PAPER, edits, expect)
+
+
+def _refused(text: str, edits: dict, expect: str) -> None:
+    """The scenario ``text`` with ``edits`` applied is refused with a message matching ``expect``."""
     for key, value in edits.items():
         text = _set(text, key, value)
     with pytest.raises(ScenarioError, match=expect):
