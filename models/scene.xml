@@ -8,8 +8,12 @@
   <include file="finger/finger.xml"/>
   <include file="beam/beam.xml"/>
 
+  <!-- primalnoslip (MuJoCo 4.2): friction rows re-solved without compliance inside Newton, the one no-slip
+       MuJoCo allows with flexes (simulation.noslip_iterations in the scenario). -->
   <option timestep="0.001" integrator="discrete" solver="Newton" cone="elliptic" impratio="100"
-          tolerance="1e-10" iterations="200" gravity="0 0 0"/>
+          tolerance="1e-10" iterations="200" gravity="0 0 0" noslip_iterations="5">
+    <flag primalnoslip="enable"/>
+  </option>
 
   <statistic center="0.2 0 -0.05" extent="0.5"/>
 

@@ -14,6 +14,7 @@ STAGES = {
     "yieldgrasp._gl": 0,
     "yieldgrasp.paths": 0,
     "yieldgrasp.runfolder": 0,
+    "yieldgrasp.provenance": 0,
     "yieldgrasp._values": 0,
     "yieldgrasp.beam": 1,
     "yieldgrasp.plasticity": 1,

@@ -305,11 +305,23 @@ sys.exit(main(["run", "--out", "out", "--no-progress"]))
 """
 
 
+def _default_signals() -> None:
+    """In the child: the dispositions a terminal gives, whatever pytest was started under (``nohup`` ignores
+    SIGHUP, a shell's background job SIGINT, and a child inherits ignored signals; the CLI respects them)."""
+    for s in (signal.SIGHUP, signal.SIGINT, signal.SIGTERM):
+        signal.signal(s, signal.SIG_DFL)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP, signal.SIGINT])
 def test_terminating_signals_leave_no_temporary_folder(tmp_path, sig):
     proc = subprocess.Popen(
-        [sys.executable, "-c", SLOW_RUN], cwd=tmp_path, env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE
+        [sys.executable, "-c", SLOW_RUN],
+        cwd=tmp_path,
+        env=_env(),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        preexec_fn=_default_signals,
     )
     deadline = time.monotonic() + 60
     while not list(tmp_path.glob(".out.*")) and time.monotonic() < deadline:

@@ -78,7 +78,16 @@ def test_built_scene_matches_models_scene(paper):
         if not is_servo:
             assert built.jnt_stiffness[jb.id] == ref.jnt_stiffness[jr.id] == 0.0
             assert built.dof_damping[jb.dofadr[0]] == ref.dof_damping[jr.dofadr[0]]
-    for opt in ("timestep", "impratio", "tolerance", "integrator", "solver", "cone"):
+    for opt in (
+        "timestep",
+        "impratio",
+        "tolerance",
+        "integrator",
+        "solver",
+        "cone",
+        "noslip_iterations",
+        "enableflags",
+    ):
         assert getattr(built.opt, opt) == getattr(ref.opt, opt), opt
 
 

@@ -155,14 +155,31 @@ def test_rollout_matches_eq10_prediction(kt):
 
 @pytest.mark.slow
 def test_ablation_mujoco_friction_only_drifts():
-    """Without pads the passive force creeps (mujoco#3328): xi after the hold is tens of newtons."""
-    plan = make_plan(_bare(load_scenario("paper-margin")))
+    """Without pads or no-slip the passive force creeps (mujoco#3328): xi after the hold is tens of newtons."""
+    plan = make_plan(with_sim(load_scenario("paper-margin"), contact_model="mujoco", noslip_iterations=0))
     r = run_rollout(plan)
     xi = compliance.passive_coordinate(
         plan.grasp.passive, r.timeseries["contact_force_n"], r.timeseries["planned_force_n"]
     )
     assert xi[-1, 0] < -50.0
     assert not r.passed
+
+
+@pytest.mark.slow
+def test_primal_noslip_removes_the_creep_but_not_the_stiffness_mismatch():
+    """MuJoCo 4.2's primal no-slip on MuJoCo's contact alone: the passive force no longer creeps (-82 N without it,
+    the ablation above; measured +0.18 N with it), but the contact is not the plan's K, so the forces still miss
+    the compliant grasp's prediction: the pads stay (docs/contact-model.md section 7)."""
+    plan = make_plan(with_sim(load_scenario("paper-margin"), contact_model="mujoco"))
+    assert plan.scenario.simulation.noslip_iterations > 0  # the default
+    r = run_rollout(plan)
+    xi = compliance.passive_coordinate(
+        plan.grasp.passive, r.timeseries["contact_force_n"], r.timeseries["planned_force_n"]
+    )
+    assert abs(xi[-1, 0]) < 1.0
+    checks = {c.name: c for c in r.checks}
+    assert checks["static"].passed and checks["passive_coordinate"].passed
+    assert not checks["force_prediction"].passed
 
 
 def test_calibration_after_closing_reads_parallel_points():
@@ -172,6 +189,9 @@ def test_calibration_after_closing_reads_parallel_points():
     kc = pads.calibrate_contact_stiffness(scene, plan.closing_torques_n_m, plan.scenario.simulation.close_s)
     m, d = scene.model, mujoco.MjData(scene.model)
     # Per point: the manual's formula at zero penetration with the rows' A_hat is about 3.4e5 N/m here; a face
-    # carries 2 to 5 points (one or two rod edges, two ends each).
-    assert np.all(kc > 2 * 2.5e5) and np.all(kc < 5 * 4.5e5)
+    # carries 1 to 5 points (the rod edges under it and their ends; MuJoCo 4.2 merges the ends two edges share, so
+    # the middle face, spanning exactly one 10 mm edge, keeps 1 after closing): a whole number of them.
+    points = np.round(kc / 3.4e5)
+    assert np.all((points >= 1) & (points <= 5))
+    assert np.allclose(kc / points, 3.4e5, rtol=0.03)
     assert m.nu == 3 and d.ncon == 0

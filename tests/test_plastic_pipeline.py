@@ -154,6 +154,18 @@ def test_rest_ends_only_static_with_a_steady_set():
     assert not ring.settled(0.0)
 
 
+def test_hold_ends_static_only_when_the_checks_fitted_line_is_static_too():
+    """The hold's stop rule as the rest's: a ringing hand whose window ends meet at equal phase keeps holding (on
+    CPython 3.13 robotiq-2f85's hold ended 'static' with the static check's fitted line at 1.05 N/s). 0.4 s of
+    samples: less than two stop windows, so the steady-creep rule (which compares two windows) does not apply."""
+    t = np.arange(81) * 0.005
+    assert _recorder(np.full(t.size, 0.011)).hold_over() == "static"
+    f = np.full((t.size, 3, 3), 20.0) + 0.5 * np.sin(2 * np.pi * 4.0 * t)[:, None, None]
+    ring = _recorder(np.full(t.size, 0.011), f)
+    assert ck.is_static(*ck.endpoint_rates(f, ring.a["tip_position_m"], ring.window, ck.STATIC_WINDOW_S), 1.0)
+    assert ring.hold_over() is None
+
+
 # --- the pipeline ------------------------------------------------------------------------------------------
 
 

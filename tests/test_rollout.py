@@ -38,8 +38,8 @@ def test_contacts_balance_the_task_wrench(paper_plan, paper_run):
 
 
 def test_difference_from_plan_is_mostly_passive_without_pads(paper):
-    """The ablation (MuJoCo's contact alone): the difference from the plan is the passive internal force."""
-    run = run_rollout(make_plan(with_sim(paper, contact_model="mujoco")))
+    """The ablation (MuJoCo's soft contact alone, no no-slip): the difference from the plan is the passive force."""
+    run = run_rollout(make_plan(with_sim(paper, contact_model="mujoco", noslip_iterations=0)))
     split = run.force_split
     assert split["rest_relative"] < 0.2
     assert split["passive_relative"] > split["rest_relative"]

@@ -9,6 +9,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
+from _support import mujoco_baseline
 
 from yieldgrasp import checks as ck
 from yieldgrasp import load_scenario, make_plan
@@ -170,22 +171,26 @@ def test_root_yields_prints_the_limit_it_applies(paper_plan):
 
 @pytest.mark.slow
 def test_paper_rollout_figures(paper_run_parts):
-    """The ablation (MuJoCo's contact alone) reproduces the figures of the release before the pads; static is a
-    fitted line over 0.1 s (0.9388 N/s)."""
+    """The ablation (MuJoCo's soft contact alone) against its figures for this MuJoCo version (the baseline file:
+    MuJoCo moves them, 4.2's flex-contact deduplication among others); static is a fitted line over 0.1 s."""
+    want = mujoco_baseline()["paper_ablation"]
     got = {c.name: c for c in paper_run_parts.checks}
-    assert got["min_normal_force"].value == pytest.approx(26.391, abs=5e-4)
-    assert paper_run_parts.max_friction_ratio == pytest.approx(0.80797, abs=5e-6)
-    assert got["max_contact_force"].value == pytest.approx(106.21, abs=5e-3) and not got["max_contact_force"].passed
+    assert got["min_normal_force"].value == pytest.approx(want["min_normal_force"], abs=5e-4)
+    assert paper_run_parts.max_friction_ratio == pytest.approx(want["max_friction_ratio"], abs=5e-6)
+    assert got["max_contact_force"].value == pytest.approx(want["max_contact_force"], abs=5e-3)
+    assert not got["max_contact_force"].passed  # contact 2 crushed past f_max, on every MuJoCo version
+    # Physics, not a MuJoCo figure: the elastica's 15.86 cm and the rod's root ratio (tests/test_beam.py).
     assert got["tip_deflection"].value == pytest.approx(0.15851, abs=5e-6)
     assert got["root_yields"].value == pytest.approx(0.67961, abs=5e-6)
-    assert got["force_tracking"].value == pytest.approx(0.10566, abs=5e-6)
-    assert got["static"].value == pytest.approx(0.93875, abs=5e-5) and got["static"].passed
+    assert got["force_tracking"].value == pytest.approx(want["force_tracking"], abs=5e-6)
+    assert got["static"].value == pytest.approx(want["static"], abs=5e-5)
+    assert got["static"].passed == want["static_passes"]
     assert paper_run_parts.hold_end == "static"
 
 
 @pytest.fixture(scope="module")
 def paper_run_parts(paper):
-    return run_rollout(make_plan(with_sim(paper, contact_model="mujoco")))
+    return run_rollout(make_plan(with_sim(paper, contact_model="mujoco", noslip_iterations=0)))
 
 
 def test_station_on_the_clamped_edge_is_refused(paper):
@@ -358,10 +363,13 @@ def test_errata_elastica_safety_ratio():
 
 @pytest.mark.slow
 def test_creep_at_82_vertices_ends_the_hold_and_fails_static(paper):
-    """At 82 vertices the contact forces creep at a steady ~1.24 N/s (mujoco#3328): the hold ends on the
-    steady creep instead of the 9.5 s ceiling, and the static check says the grasp is not static."""
-    res = run_rollout(make_plan(with_sim(paper, vertices=82, contact_model="mujoco")))
-    assert res.hold_end == "steady creep" and res.timeseries.time_s[-1] < 6.0
+    """At 82 vertices the contact forces creep at a steady rate (mujoco#3328; MuJoCo 4.0.1 ~1.24 N/s): the hold ends
+    on the steady creep before the ceiling (close + ramp + max_hold_s, 9.5 s), and the static check says the grasp
+    is not static."""
+    scn = with_sim(paper, vertices=82, contact_model="mujoco", noslip_iterations=0)
+    res = run_rollout(make_plan(scn))
+    ceiling = scn.simulation.close_s + scn.simulation.ramp_s + scn.simulation.max_hold_s
+    assert res.hold_end == "steady creep" and res.timeseries.time_s[-1] < ceiling - 0.5
     static = next(c for c in res.checks if c.name == "static")
     assert not static.passed and static.value > 1.1
 

@@ -107,6 +107,12 @@ def test_with_overrides_none_restores_the_default(paper):
         ({"failure.wrench[6]": 1.0}, "index 0..5"),
         ({"beam.radius_m": 0.02}, "must touch the surface"),  # the geometry check: contacts leave the beam
         ({"simulation.timestep_s": 0.02}, "must be in (0, 0.01]"),
+        (
+            {"simulation.noslip_iterations": -1},
+            r"simulation.noslip_iterations = -1 is not allowed: it must be in \[0, 100\]",
+        ),
+        ({"simulation.noslip_iterations": 101}, r"must be in \[0, 100\]"),
+        ({"simulation.noslip_iterations": 1.5}, "must be an integer"),
         ({"": 1.0}, "is not a scenario key"),
     ],
 )

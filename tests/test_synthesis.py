@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from _support import mujoco_baseline
 
 from yieldgrasp.exceptions import GeometryError, YieldGraspError
 from yieldgrasp.scenario import with_overrides
@@ -151,7 +152,9 @@ def test_mjcf_synthesis_scores_poses_by_closing_the_hand(tmp_path):
 
     scn = load_scenario("robotiq-2f85")
     own = evaluate_pose(scn, 0.35, 0.0, 0.0, "torque")
-    assert own.feasible and own.objective == pytest.approx(np.max(np.abs(make_plan(scn).torques_n_m)), rel=1e-9)
+    # The pose is written rounded to 1e-12 m and MuJoCo's closing amplifies that by a version's figure (baseline).
+    rel = mujoco_baseline()["mjcf_pose_roundtrip_rel"]["tolerance"]
+    assert own.feasible and own.objective == pytest.approx(np.max(np.abs(make_plan(scn).torques_n_m)), rel=rel)
     missed = evaluate_pose(scn, 0.35, 0.0, -0.005, "torque")  # 5 mm closer: the pads close past the rod
     assert not missed.feasible and "without touching the rod" in missed.reason
     res = synthesize(scn, grid=(1, 2, 1), maxiter=0, top=1, rollouts=False)

@@ -29,7 +29,7 @@ _LAZY = {
 }
 
 __all__ = ["Plan", "Scenario", "YieldGraspError", "load_scenario", "make_plan"]
-__version__ = "0.1.0"
+__version__ = "0.2.0"  # 0.2: MuJoCo 4.2 (primal no-slip), bounded dependencies
 
 
 def __getattr__(name: str):

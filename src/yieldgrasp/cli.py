@@ -283,6 +283,19 @@ def _video_args(p: argparse.ArgumentParser) -> None:
     )
 
 
+class _VersionAction(argparse.Action):
+    """``--version``: computed when asked (it reads package metadata and asks git), not when the parser is built."""
+
+    def __init__(self, option_strings, dest, **kwargs):
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, **kwargs)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from yieldgrasp.provenance import version_text
+
+        print(version_text())
+        parser.exit()
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser."""
     from yieldgrasp.scenario import MAX_VERTEX_STEPS
@@ -291,6 +304,9 @@ def build_parser() -> argparse.ArgumentParser:
         prog="yieldgrasp",
         description="Plan a grasp that breaks a beam, and prove it in MuJoCo.",
         epilog="exit codes: " + "; ".join(f"{k} {v}" for k, v in EXIT_CODES.items()),
+    )
+    p.add_argument(
+        "--version", action=_VersionAction, help="print the versions the verdicts depend on, the platform and commit"
     )
     sub = p.add_subparsers(dest="command", required=True)
     s = sub.add_parser("scenario", help="list packaged scenarios, or print one's TOML to copy and edit")

@@ -925,7 +925,9 @@ def closing_force_problem(grasp: GraspAnalysis, limits: ContactLimits) -> ForceP
     # B_i v = 0 at such a contact, so the problem is solved exactly on that subspace of the free coordinates.
     rows = np.concatenate([np.arange(3 * i, 3 * i + 3) for i in np.flatnonzero(~pressable)])
     _, s, vt = np.linalg.svd(grasp.B[rows], full_matrices=True)
-    rank = int(np.sum(s > 1e-9 * max(1.0, float(np.linalg.norm(grasp.B, 2)))))  # the pressable test's threshold
+    # The pressable test's threshold; B may have no column (no internal force), whose 2-norm numpy 2.0 refuses.
+    b_norm = float(np.linalg.norm(grasp.B, 2)) if grasp.B.size else 0.0
+    rank = int(np.sum(s > 1e-9 * max(1.0, b_norm)))
     return replace(problem, basis=grasp.B @ vt[rank:].T)
 
 

@@ -131,6 +131,11 @@ def _add_world(spec: mujoco.MjSpec, scenario: Scenario) -> None:
     spec.option.solver = mujoco.mjtSolver.mjSOL_NEWTON
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     spec.option.impratio = sim.effective_impratio
+    if sim.noslip_iterations:
+        # MuJoCo 4.2's primal no-slip, the first no-slip MuJoCo allows with flexes: the friction rows re-solved
+        # without their compliance, so a sticking contact holds instead of creeping (docs/contact-model.md).
+        spec.option.enableflags |= int(mujoco.mjtEnableBit.mjENBL_PRIMALNOSLIP)
+        spec.option.noslip_iterations = sim.noslip_iterations
     spec.option.tolerance = 1e-10
     spec.option.iterations = 200
     spec.option.gravity = [0.0, 0.0, -9.81 if sim.gravity else 0.0]

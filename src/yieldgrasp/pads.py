@@ -169,7 +169,7 @@ def measured_contact_stiffness(model: mujoco.MjModel, data: mujoco.MjData, conta
 #: Geom attributes the pad's geom copies from the link's (the contact pair's parameters come from the hand's
 #: collision class, priority 1: the pad must keep them all).
 _CONTACT_ATTRIBUTES = (
-    "type", "size", "quat", "friction", "solref", "solimp", "solmix", "priority", "margin", "gap", "condim",
+    "type", "size", "quat", "friction", "solref", "solimp", "priority", "margin", "gap", "condim",
     "group", "rgba",
 )  # fmt: skip
 

@@ -16,6 +16,7 @@ import numpy as np
 from yieldgrasp.checks import grasp_holds
 from yieldgrasp.phases import HOLD
 from yieldgrasp.plan import Plan
+from yieldgrasp.provenance import provenance
 from yieldgrasp.runfolder import RunFolder  # noqa: F401  (its home was here; kept importable from here)
 from yieldgrasp.runfolder import json_ready as _clean
 
@@ -121,6 +122,7 @@ def analysis_report(plan: Plan) -> dict:
     internal = _solution_dict(plan.forces_internal, g.J) if plan.forces_internal is not None else None
     report = {
         "scenario": {"name": scn.name, "description": scn.description, "source": scn.source},
+        "provenance": provenance(),
         "failure": _failure_dict(plan),
         "grasp": _grasp_dict(g),
         "forces": {

@@ -401,7 +401,13 @@ class _Recorder:
             return None
         f, tip = self.a["contact_force_n"][:k], self.a["tip_position_m"][:k]
         rate, speed = ck.endpoint_rates(f, tip, w, STATIC_WINDOW_S)
-        if ck.is_static(rate, speed, self.static_rate):
+        # Static by the endpoint rates and by the static check's fitted lines, as the rest's end (settled): a
+        # ringing hand's window ends can meet at equal phase (robotiq-2f85 on CPython 3.13 ended its hold
+        # "static" with the check's line at 1.05 N/s against 0.6).
+        times = self.a["scalars"][:k, 0]
+        if ck.is_static(rate, speed, self.static_rate) and ck.is_static(
+            *ck.fitted_rates(times, f, tip, ck.STATIC_CHECK_WINDOW_S), self.static_rate
+        ):
             return "static"
         if k > 2 * w and speed <= STATIC_TIP_SPEED_M_S:
             change = np.max(np.abs((f[-1] - f[-1 - w]) - (f[-1 - w] - f[-1 - 2 * w]))) / STATIC_WINDOW_S

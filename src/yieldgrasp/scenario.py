@@ -77,6 +77,10 @@ class SimulationSettings:
             default) or ``mujoco`` (MuJoCo's friction alone: a sticking contact creeps, docs/contact-model.md).
         impratio: MuJoCo's friction-to-normal impedance ratio; None: 1e5 with pads, 100 without (the study in
             docs/contact-model.md).
+        noslip_iterations: Passes of MuJoCo 4.2's primal no-slip (``mjENBL_PRIMALNOSLIP``: the friction rows solved
+            again with no friction compliance, inside the Newton solve); 0: off, MuJoCo's soft friction alone.
+            It removes the creep of a sticking contact that MuJoCo's soft friction allows (mujoco#3328;
+            docs/contact-model.md section 7).
         pad_damping_n_s_m: Damping of each pad's slide joints (N*s/m).
         pad_mass_kg: Mass of each pad (kg).
     """
@@ -95,6 +99,7 @@ class SimulationSettings:
     palm_mass_kg: float = 0.2
     contact_model: str = "pads"
     impratio: float | None = None
+    noslip_iterations: int = 5
     pad_damping_n_s_m: float = 20.0
     pad_mass_kg: float = 2e-4
 
@@ -401,6 +406,7 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "palm_mass_kg": (FLOAT, _positive, 0.2),
         "contact_model": (STR, _one_of("pads", "mujoco"), "pads"),
         "impratio": (FLOAT, lambda v: None if v >= 1 else "must be >= 1", None),
+        "noslip_iterations": (INT, _rule("in [0, 100]")(lambda v: None if 0 <= v <= 100 else "must be in [0, 100]"), 5),
         "pad_damping_n_s_m": (FLOAT, _positive, 20.0),
         "pad_mass_kg": (FLOAT, _positive, 2e-4),
     },
@@ -1158,6 +1164,9 @@ KEY_DOCS: dict[str, str] = {
     "failure.permanent_set_m": "The wanted residual deflection (m), with target = 'permanent_set'.",
     "simulation.contact_model": "pads (compliant pads with the plan's K) or mujoco (MuJoCo's contact alone).",
     "simulation.impratio": "MuJoCo's friction-to-normal impedance ratio; default: 1e5 with pads, 100 without.",
+    "simulation.noslip_iterations": (
+        "Passes of MuJoCo's primal no-slip (sticking contacts do not creep, mujoco#3328); 0: off."
+    ),
     "simulation.pad_damping_n_s_m": "Damping of each pad's slide joints (N*s/m).",
     "simulation.pad_mass_kg": "Mass of each pad (kg).",
     "plasticity.enabled": "Simulate the beam as an elasto-plastic jointed beam (issue 12).",

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import platform
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -10,6 +11,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from yieldgrasp.exceptions import YieldGraspError
+from yieldgrasp.provenance import package_versions, provenance
 from yieldgrasp.sweep.cases import Chunk
 from yieldgrasp.sweep.engines import ENGINES, default_workers, run_local, run_ray
 from yieldgrasp.sweep.progress import Progress
@@ -99,6 +101,10 @@ def run_sweep(
         "chunk_size": len(chunks[0].cases) if chunks else 0,
         "analysis_only": analysis_only,
         "case_fn": None if case_fn is None else getattr(case_fn, "__qualname__", repr(case_fn)),
+        # Rows made by other MuJoCo or solver versions must not be mixed by a resume (compared); the platform and
+        # commit are recorded only (yieldgrasp.provenance).
+        "versions": {**package_versions(), "python": platform.python_version()},
+        "provenance": provenance(),
     }
     store = SweepStore(out, manifest, spec.text, resume)
     done = store.done_chunks()

@@ -59,11 +59,13 @@ class SweepStore:
                 raise OutputError(
                     f"{self.folder} already holds a sweep; pass --resume to finish it or choose another --out"
                 )
-            if old != self.manifest:
-                diff = sorted(k for k in set(old) | set(self.manifest) if old.get(k) != self.manifest.get(k))
+            # What decides the rows must match; where and from which commit they were made (provenance) need not.
+            keys = (set(old) | set(self.manifest)) - {"provenance"}
+            diff = sorted(k for k in keys if old.get(k) != self.manifest.get(k))
+            if diff:
                 raise OutputError(
-                    f"{self.folder} holds a different sweep (differs in {', '.join(diff)}); "
-                    "resume only with the same sweep file, base scenario and --analysis-only setting"
+                    f"{self.folder} holds a different sweep (differs in {', '.join(diff)}); resume only with the same "
+                    "sweep file, base scenario, --analysis-only setting and package versions"
                 )
         else:
             atomic_write(path, json.dumps(self.manifest, indent=1).encode())
