@@ -758,6 +758,7 @@ class _YieldProblem:
         # P stays the request's: assess_wrench and the rollout add it to the wrench's f_z (P + f_z, "P is not
         # applied"), so the grasp's wrench carries none of it; with P in f_z as well it was counted twice.
         wrench = np.array([0.0, force, 0.0, 0.0, 0.0, torque])
+        wrench.setflags(write=False)  # a result: read-only, so a cached one cannot be changed under its users
         active = ["yield"] if self.a < self.s else []
         if force >= force_limit * (1 - 1e-7):
             active.append("deflection")

@@ -7,6 +7,7 @@ MuJoCo rollout executes and the report prints.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -119,6 +120,47 @@ def _permanent_set_wrench(scenario: Scenario) -> np.ndarray:
     return np.array(ps.wrench, dtype=float)
 
 
+@lru_cache(maxsize=256)
+def optimal_failure(beam, limits, request) -> tuple[FailureWrench | None, str | None]:
+    """The optimal failure wrench (Sec. III-B, :func:`yieldgrasp.beam.failure_wrench`), or why there is none.
+
+    Cached by value (the scenario's values are hashable): on the elastica one search takes about a second, and a
+    sweep or a synthesis asks it for every case that shares the beam, limits and request.
+    """
+    try:
+        return failure_wrench(beam, limits, request), None
+    except FailureUnreachableError as exc:
+        return None, str(exc)
+
+
+def task_wrench(scenario: Scenario, wrench: np.ndarray | None = None) -> tuple[np.ndarray, str]:
+    """The wrench a plan is for, and where it comes from: the one definition, for make_plan, sweeps and synthesis.
+
+    In order: ``wrench`` (an override, ``explicit``), the scenario's ``failure.wrench`` (``explicit``), with
+    ``failure.target = "permanent_set"`` the smallest wrench that leaves the wanted set (``permanent_set``), else
+    the optimal failure wrench (``optimal``).
+
+    Returns:
+        The wrench (object frame, N and N*m, shape (6,), read-only) and its source.
+
+    Raises:
+        FailureUnreachableError: No explicit wrench and the limits forbid failure.
+    """
+    if wrench is not None:
+        w, source = np.array(wrench, dtype=float).reshape(6), "explicit"
+    elif scenario.failure.wrench is not None:
+        w, source = np.array(scenario.failure.wrench, dtype=float), "explicit"
+    elif scenario.failure_target == "permanent_set":
+        w, source = _permanent_set_wrench(scenario), "permanent_set"
+    else:
+        optimal, error = optimal_failure(scenario.beam, scenario.limits, scenario.failure)
+        if optimal is None:
+            raise FailureUnreachableError(error)
+        return optimal.wrench, "optimal"
+    w.setflags(write=False)
+    return w, source
+
+
 def make_plan(scenario: Scenario, wrench: np.ndarray | None = None, hand=None) -> Plan:
     """Plan the grasp for a scenario.
 
@@ -139,21 +181,8 @@ def make_plan(scenario: Scenario, wrench: np.ndarray | None = None, hand=None) -
         GeometryError: The hand's contacts cannot resist the wrench.
     """
     beam, limits, request = scenario.beam, scenario.limits, scenario.failure
-    try:
-        optimal = failure_wrench(beam, limits, request)
-        optimal_error = None
-    except FailureUnreachableError as exc:
-        optimal, optimal_error = None, str(exc)
-    if wrench is not None:
-        w, source = np.asarray(wrench, dtype=float).reshape(6), "explicit"
-    elif request.wrench is not None:
-        w, source = np.asarray(request.wrench, dtype=float), "explicit"
-    elif scenario.failure_target == "permanent_set":
-        w, source = _permanent_set_wrench(scenario), "permanent_set"
-    elif optimal is not None:
-        w, source = optimal.wrench, "optimal"
-    else:
-        raise FailureUnreachableError(optimal_error)
+    optimal, optimal_error = optimal_failure(beam, limits, request)
+    w, source = task_wrench(scenario, wrench)
     assessment = assess_wrench(beam, limits, request, w)
     hand = scenario_hand(scenario) if hand is None else hand
     fp = hand.plan_forces(scenario, w)

@@ -40,8 +40,8 @@ from yieldgrasp.forces import (
     solve_force_problem,
 )
 from yieldgrasp.grasp import analyze_grasp
+from yieldgrasp.plan import task_wrench
 from yieldgrasp.scenario import Scenario, with_overrides
-from yieldgrasp.sweep.cases import task_wrench
 
 OBJECTIVES = ("torque", "margin", "force")
 PENALTY = 1e6  # above every feasible objective value (N*m, N, or a fraction)

@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from yieldgrasp.batch import CompiledForceSolver
-from yieldgrasp.beam import Beam, FailureRequest, Limits, WrenchAssessment, assess_wrench, failure_wrench
+from yieldgrasp.beam import WrenchAssessment, assess_wrench
 from yieldgrasp.checks import grasp_holds
 from yieldgrasp.exceptions import InfeasibleError, YieldGraspError
 from yieldgrasp.forces import (
@@ -32,6 +32,7 @@ from yieldgrasp.forces import (
     solve_force_problem,
 )
 from yieldgrasp.grasp import GraspAnalysis, PlanarFinger, analyze_grasp, finger_contacts, hand_jacobian
+from yieldgrasp.plan import make_plan, task_wrench
 from yieldgrasp.scenario import Scenario, parse_scenario, with_overrides
 
 #: With a rollout a case "holds" when the grasp holds (:data:`yieldgrasp.checks.GRASP_CHECKS`) and is at rest
@@ -79,21 +80,6 @@ def _grasp_key(scn: Scenario) -> tuple:
 def _group_key(scn: Scenario) -> tuple:
     """What the force problem depends on besides the wrench: cases sharing it share one compiled solver."""
     return (*_grasp_key(scn), scn.contact_limits, scn.passive_band_n)
-
-
-@lru_cache(maxsize=256)
-def _optimal_wrench(beam: Beam, limits: Limits, request: FailureRequest) -> np.ndarray:
-    """The optimal failure wrench, cached by value: on the elastica one search takes about a second."""
-    w = np.array(failure_wrench(beam, limits, request).wrench, dtype=float)
-    w.setflags(write=False)
-    return w
-
-
-def task_wrench(scn: Scenario) -> tuple[np.ndarray, str]:
-    """The wrench a case plans for, as :func:`~yieldgrasp.plan.make_plan` chooses it: explicit, else optimal."""
-    if scn.failure.wrench is not None:
-        return np.asarray(scn.failure.wrench, dtype=float), "explicit"
-    return _optimal_wrench(scn.beam, scn.limits, scn.failure), "optimal"
 
 
 def _beam_figures(w: np.ndarray, source: str, a: WrenchAssessment) -> dict[str, Any]:
@@ -166,8 +152,6 @@ def analysis_row(scn: Scenario) -> dict[str, Any]:
 
 
 def _hand_force_figures(scn: Scenario, w: np.ndarray) -> dict[str, Any]:
-    from yieldgrasp.plan import make_plan  # MuJoCo is imported only where an MJCF hand closes
-
     try:
         plan = make_plan(scn, wrench=w)
     except InfeasibleError:
