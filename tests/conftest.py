@@ -15,8 +15,8 @@ def paper():
 
 @pytest.fixture(scope="session")
 def paper_plastic():
-    """The packaged paper-plastic scenario: the paper on the elasto-plastic fibre beam, loaded, unloaded, at rest."""
-    return load_scenario("paper-plastic")
+    """The packaged paper (40 segments): the paper on the elasto-plastic fibre beam, loaded, unloaded, at rest."""
+    return load_scenario("paper")
 
 
 @pytest.fixture(scope="session")

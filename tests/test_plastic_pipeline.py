@@ -74,7 +74,7 @@ def test_planar_finger_touches_only_the_segments_under_it(paper_plastic):
 
 def test_default_paper_is_plastic_and_paper_elastic_is_it_on_the_rod(paper):
     packaged, rod = load_scenario("paper"), load_scenario("paper-elastic")
-    assert packaged.plasticity.enabled and packaged.plasticity.segments == 20  # the 3.5 s main job
+    assert packaged.plasticity.enabled and packaged.plasticity.segments == 40  # the set within 0.2 % (issue 25)
     assert not rod.plasticity.enabled and rod == dataclasses.replace(
         paper, name="paper-elastic", description=rod.description, text=rod.text, source=rod.source,
         plasticity=rod.plasticity,

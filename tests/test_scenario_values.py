@@ -45,7 +45,7 @@ def test_different_values_differ(paper):
 def test_source_and_comments_take_no_part_in_equality(paper, paper_plastic):
     text = "# another comment\n" + scenario_text("paper")
     assert parse_scenario(text, source="elsewhere.toml") == load_scenario("paper")
-    assert paper != paper_plastic and load_scenario("paper") != paper_plastic  # 20 segments against 40
+    assert paper != paper_plastic and load_scenario("paper") != load_scenario("paper-plastic")  # 40 against 20
 
 
 def test_contact_limit_arrays_are_read_only(paper):
