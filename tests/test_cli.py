@@ -14,7 +14,8 @@ import pytest
 from yieldgrasp.cli import main
 from yieldgrasp.scenario import parse_scenario, scenario_text
 
-TIMING_KEYS = {"solve_time_s", "wall_s", "real_time_factor", "render_fps", "iterations"}
+#: What two runs of one scenario may differ in: timings, and when and by which command line (--out) each was made.
+TIMING_KEYS = {"solve_time_s", "wall_s", "real_time_factor", "render_fps", "iterations", "created_utc", "command"}
 
 
 def _strip_timings(x):

@@ -25,7 +25,7 @@ import time
 from pathlib import Path
 
 from yieldgrasp import _gl
-from yieldgrasp.exceptions import OutputError, RenderError, YieldGraspError
+from yieldgrasp.exceptions import OutputError, RenderError, ScenarioError, YieldGraspError
 
 EXIT_OK = 0
 EXIT_GOAL_NOT_MET = 1
@@ -84,21 +84,23 @@ def _goal_problem(plan) -> str | None:
 
 
 def _cmd_scenario(args) -> int:
-    from yieldgrasp.scenario import packaged_scenarios, scenario_text
+    from yieldgrasp.scenario import load_scenario_with_sets, packaged_scenarios, scenario_text
 
     if args.name is None:
+        if args.set:
+            raise ScenarioError(["--set needs a scenario to change: yieldgrasp scenario NAME --set KEY=VALUE"])
         print("\n".join(packaged_scenarios()))
         return 0
-    sys.stdout.write(scenario_text(args.name))
+    sys.stdout.write(load_scenario_with_sets(args.name, args.set).text if args.set else scenario_text(args.name))
     return 0
 
 
 def _cmd_solve(args) -> int:
     from yieldgrasp.plan import make_plan
     from yieldgrasp.report import analysis_report, dumps, text_summary
-    from yieldgrasp.scenario import load_scenario
+    from yieldgrasp.scenario import load_scenario_with_sets
 
-    plan = make_plan(load_scenario(args.scenario))
+    plan = make_plan(load_scenario_with_sets(args.scenario, args.set))
     if args.json:
         print(dumps(analysis_report(plan)))
     else:
@@ -181,11 +183,11 @@ def _videos(run, folder, args, out) -> list[dict]:
 def _cmd_run(args) -> int:
     from yieldgrasp.pipeline import render_input, run_case, write_run
     from yieldgrasp.report import RunFolder, checks_table, rollout_findings, text_summary
-    from yieldgrasp.scenario import check_rollout_budget, load_scenario
+    from yieldgrasp.scenario import check_rollout_budget, load_scenario_with_sets
 
     if args.gif:
         args.video = True  # --gif implies --video: GIFs are written beside the mp4s
-    scenario = load_scenario(args.scenario)
+    scenario = load_scenario_with_sets(args.scenario, args.set)
     estimate = check_rollout_budget(scenario.simulation, args.max_vertex_steps, plasticity=scenario.plasticity)
     if args.video:
         _check_videos(args, estimate.simulated_s)
@@ -204,7 +206,7 @@ def _cmd_run(args) -> int:
         if args.video and artifacts.snapshot_note:
             raise RenderError(artifacts.snapshot_note.removeprefix("no snapshot: "))
         videos = _videos(render_input(artifacts), folder, args, sys.stdout) if args.video else None
-        write_run(artifacts, folder, videos)
+        write_run(artifacts, folder, videos, command=args.command_line)
         final = folder.commit()
     except BaseException:
         folder.abort()
@@ -298,7 +300,7 @@ class _VersionAction(argparse.Action):
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser."""
-    from yieldgrasp.scenario import MAX_VERTEX_STEPS
+    from yieldgrasp.scenario import MAX_VERTEX_STEPS, add_set_option
 
     p = argparse.ArgumentParser(
         prog="yieldgrasp",
@@ -311,11 +313,13 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True)
     s = sub.add_parser("scenario", help="list packaged scenarios, or print one's TOML to copy and edit")
     s.add_argument("name", nargs="?")
+    add_set_option(s)
     s.set_defaults(func=_cmd_scenario)
     s = sub.add_parser(
         "solve", help="stages 1-3: failure wrench, grasp analysis, forces and torques (exit 1: goal missed)"
     )
     s.add_argument("scenario", nargs="?", default=None, help="packaged name or .toml path (default: paper)")
+    add_set_option(s)
     s.add_argument("--json", action="store_true", help="print the JSON report")
     s.set_defaults(func=_cmd_solve)
     s = sub.add_parser("paper", help="the paper's Section IV beside ours, with a verdict for each quantity")
@@ -333,6 +337,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=MAX_VERTEX_STEPS,
         help=f"refuse a rollout of more time steps x rod vertices than this (default {MAX_VERTEX_STEPS:g})",
     )
+    add_set_option(s)
     _video_args(s)
     s.set_defaults(func=_cmd_run)
     s = sub.add_parser("render", help="render videos from a saved run folder")
@@ -482,6 +487,7 @@ def _main(argv: list[str] | None) -> int:
     code = EXIT_ERROR
     try:
         args = build_parser().parse_args(argv)
+        args.command_line = ["yieldgrasp", *(sys.argv[1:] if argv is None else argv)]  # what run folders record
         with _one_line_warnings(args.command):
             code = int(args.func(args))
         sys.stdout.flush()

@@ -270,19 +270,29 @@ def render_input(artifacts: RunArtifacts):
     return _render_input(artifacts.plan, artifacts.scene, artifacts.result.timeseries)
 
 
-def write_run(artifacts: RunArtifacts, folder, videos: list[dict] | None = None) -> None:
+def write_run(
+    artifacts: RunArtifacts, folder, videos: list[dict] | None = None, command: list[str] | None = None
+) -> None:
     """Write a run's files into a :class:`~yieldgrasp.report.RunFolder` (not committed here).
 
-    Files: ``scene.xml``, ``timeseries.npz``, ``report.json``, ``report.md``, the plots and ``snapshot.png``.
+    Files: ``scenario.toml`` (the scenario as run, overrides applied: ``yieldgrasp run RUN_DIR/scenario.toml``
+    runs it again), ``scene.xml``, ``timeseries.npz``, ``report.json`` (with ``run``: when, the command, the
+    scenario's SHA-256; and ``provenance``), ``report.md``, the plots and ``snapshot.png``.
 
     Args:
         artifacts: From :func:`run_case`.
         folder: The run folder.
         videos: Statistics of the videos already written into the folder, listed in the report.
+        command: The command line that made the run (recorded as it was given).
     """
+    import datetime
+    import hashlib
+
     from yieldgrasp.report import markdown_report
 
     result = artifacts.result
+    text = artifacts.plan.scenario.text
+    folder.write_text("scenario.toml", text)
     folder.write_text("scene.xml", result.xml)
     np.savez_compressed(folder.path("timeseries.npz"), **result.timeseries)
     for name, data in artifacts.plots:
@@ -290,6 +300,12 @@ def write_run(artifacts: RunArtifacts, folder, videos: list[dict] | None = None)
     if artifacts.snapshot_png is not None:
         folder.path("snapshot.png").write_bytes(artifacts.snapshot_png)
     report = dict(artifacts.report)
+    report["run"] = {
+        "created_utc": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+        "command": command,
+        "scenario_file": "scenario.toml",
+        "scenario_sha256": hashlib.sha256(text.encode("utf-8")).hexdigest(),
+    }
     if videos:
         report["videos"] = videos
     folder.write_json("report.json", report)

@@ -11,7 +11,7 @@ import json
 import math
 import re
 import tomllib
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
 from importlib import resources
@@ -198,6 +198,13 @@ class Scenario:
         object.__setattr__(self, "stiffness", _frozen_stiffness(self.stiffness))
         if self.passive_band_n is not None:
             object.__setattr__(self, "passive_band_n", tuple(float(x) for x in self.passive_band_n))
+
+    def with_overrides(self, overrides: dict[str, Any], name: str | None = None) -> Scenario:
+        """A copy with some TOML keys changed, validated as a file would be (:func:`with_overrides`).
+
+        ``scenario.with_overrides({"contacts.friction_coefficient": 0.8})``; a list element is ``"failure.wrench[1]"``.
+        """
+        return with_overrides(self, overrides, name=name)
 
     def with_plasticity(self, enabled: bool) -> Scenario:
         """The same scenario with ``plasticity.enabled`` set, validated (:func:`with_overrides`).
@@ -966,6 +973,54 @@ def load_scenario(name_or_path: str | Path | None = None) -> Scenario:
     target = DEFAULT_SCENARIO if name_or_path is None else str(name_or_path)
     text, source, _ = read_named(target, packaged_scenarios(), scenario_text, "scenario")
     return parse_scenario(text, source=source)
+
+
+def parse_set(option: str) -> tuple[str, Any]:
+    """One ``--set KEY=VALUE`` of the command line as ``(key, value)``.
+
+    VALUE is read as a TOML value (``0.8``, ``true``, ``[0, 90, 0, 0, 0, 0.8]``, ``"text"``); anything that is not
+    TOML is taken as a plain string (``--set failure.criterion=tresca``). The key is checked by
+    :func:`with_overrides`, with the rest of the scenario.
+
+    Raises:
+        ScenarioError: No ``=``, or nothing before it.
+    """
+    import tomllib
+
+    key, eq, text = option.partition("=")
+    key = key.strip()
+    if not eq or not key:
+        raise ScenarioError(
+            [f"--set {option!r} is not KEY=VALUE; write e.g. --set contacts.friction_coefficient=0.8 (keys: "
+             "docs/scenario.md, or `yieldgrasp scenario NAME` to see a scenario's)"]
+        )  # fmt: skip
+    try:
+        return key, tomllib.loads(f"v = {text.strip()}")["v"]
+    except tomllib.TOMLDecodeError:  # not a TOML value: a bare word is the string it spells
+        return key, text.strip()
+
+
+def add_set_option(parser) -> None:
+    """``--set KEY=VALUE`` (repeatable) on an argparse parser of a command that takes a scenario."""
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a scenario key, validated as in a file (repeatable), e.g. --set contacts.friction_coefficient=0.8",
+    )
+
+
+def load_scenario_with_sets(name_or_path: str | Path | None, sets: Sequence[str] = ()) -> Scenario:
+    """:func:`load_scenario`, then every ``--set KEY=VALUE`` applied at once (:func:`parse_set`, :func:`with_overrides`).
+
+    Raises:
+        ScenarioError: The scenario, a malformed option, an unknown key or a bad value (every problem at once).
+    """
+    scenario = load_scenario(name_or_path)
+    if not sets:
+        return scenario
+    return with_overrides(scenario, dict(parse_set(option) for option in sets))
 
 
 # --- overrides: the validated way to change a scenario (the unit of a sweep) ---------------------------

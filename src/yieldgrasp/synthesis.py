@@ -708,11 +708,14 @@ def write_synthesis(result: SynthesisResult, scenario: Scenario, folder) -> dict
 
 
 def add_synthesize_parser(subparsers):
-    """Add ``yieldgrasp synthesize [SCENARIO] [--objective ...] [--out DIR]`` to an argparse sub-parsers object."""
+    """Add ``yieldgrasp synthesize [SCENARIO] [--set K=V] [--objective ...] [--out DIR]`` to argparse sub-parsers."""
+    from yieldgrasp.scenario import add_set_option
+
     s = subparsers.add_parser(
         "synthesize", help="choose the grasp (station, approach angle, posture), checked by rollouts"
     )
     s.add_argument("scenario", nargs="?", default=None, help="packaged name or .toml path (default: paper)")
+    add_set_option(s)
     s.add_argument("--objective", choices=OBJECTIVES, default="torque")
     s.add_argument("--out", help="output folder (default: synthesis/<scenario name>)")
     s.add_argument("--seed", type=int, default=0)
@@ -732,9 +735,9 @@ def cmd_synthesize(args) -> int:
     """Run ``yieldgrasp synthesize``; exit 1 when no candidate passed its rollout."""
     from pathlib import Path
 
-    from yieldgrasp.scenario import load_scenario
+    from yieldgrasp.scenario import load_scenario_with_sets
 
-    scn = load_scenario(args.scenario)
+    scn = load_scenario_with_sets(args.scenario, args.set)
     result = synthesize(
         scn, objective=args.objective, seed=args.seed, top=args.top, budget=args.budget,
         min_friction_margin=args.min_friction_margin,
