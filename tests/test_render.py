@@ -389,3 +389,45 @@ def test_closeup_fades_the_beam_beyond_the_grasp(run):
     assert len(far) >= 2 and all(p[0] > branch.beam.grasp_station_m for p in far)  # world x is the beam axis
     assert len(far) <= round(beyond / (branch.beam.length_m / (branch.simulation.vertices - 2))) + 1
     assert faded(br, "side") == [] and faded(run, "closeup") == []
+
+
+def test_verdict_line_names_every_failing_check_and_says_pass_otherwise():
+    """Issue 24: a failed run's pictures read "worst: slip ... ok"; the verdict line says what failed."""
+    from yieldgrasp.checks import Check
+    from yieldgrasp.render import verdict_text
+
+    ok = Check("slip_distance", 1e-4, 2e-4, "m", True, "")
+    bad = Check("passive_coordinate", 6.61, 5.0, "N", False, "")
+    low = Check("min_normal_force", 9.9, 10.0, "N", False, "", sense="min")
+    assert verdict_text([ok]) == "verdict: PASS, all 1 checks"
+    assert verdict_text([ok, bad]) == "verdict: FAIL passive_coordinate 6.61 > 5 N"
+    assert verdict_text([bad, low, bad, ok]) == (
+        "verdict: FAIL passive_coordinate 6.61 > 5 N; min_normal_force 9.9 < 10 N (+1 more)"
+    )
+    assert verdict_text([c.as_dict() for c in (ok, bad)]) == verdict_text([ok, bad])  # report.json's checks
+    assert verdict_text([]) == ""
+
+
+def test_a_failed_runs_frames_carry_its_verdict(saved_run, tmp_path):
+    """The paper's run fails passive_coordinate: every frame's text band says so, from memory and from the folder."""
+    import mujoco
+
+    from yieldgrasp.pipeline import render_input
+    from yieldgrasp.render import frame_data, frame_lines, load_run
+
+    plan, res, report, artifacts = saved_run
+    failed = [c.name for c in res.checks if not c.passed]
+    assert failed  # the paper's zero-margin grasp
+    live = render_input(artifacts)
+    d = mujoco.MjData(live.model)
+    d.qpos[:] = res.timeseries["qpos"][0]
+    mujoco.mj_forward(live.model, d)
+    lines = frame_lines(frame_data(live, 0, d), "side")
+    assert any(line.startswith("verdict: FAIL " + failed[0]) for line in lines)
+    from yieldgrasp.pipeline import write_run
+    from yieldgrasp.runfolder import RunFolder
+
+    folder = RunFolder(tmp_path / "saved")
+    write_run(artifacts, folder)
+    saved = load_run(folder.commit())
+    assert saved.verdict == live.verdict and saved.verdict.startswith("verdict: FAIL ")

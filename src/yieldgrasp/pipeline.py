@@ -52,12 +52,15 @@ class RunArtifacts:
         return (["snapshot.png"] if self.snapshot_png is not None else []) + [name for name, _ in self.plots]
 
 
-def _render_input(plan: Plan, scene, timeseries):
-    """The :class:`~yieldgrasp.render.RenderInput` of a run, from the plan and the scene (no GL needed)."""
+def _render_input(plan: Plan, scene, timeseries, checks=()):
+    """The :class:`~yieldgrasp.render.RenderInput` of a run, from the plan and the scene (no GL needed).
+
+    ``checks`` (the rollout's) give the verdict line every frame draws.
+    """
     import mujoco
 
     from yieldgrasp.hands.base import HAND_PREFIX
-    from yieldgrasp.render import RenderInput
+    from yieldgrasp.render import RenderInput, verdict_text
 
     scn = plan.scenario
     b = scn.beam
@@ -81,6 +84,7 @@ def _render_input(plan: Plan, scene, timeseries):
         rest_points_m=scene.rest_points_m,
         criterion=scn.failure.criterion,
         strengths_pa=_strengths(b.material),
+        verdict=verdict_text(checks),
     )
 
 
@@ -120,7 +124,7 @@ def _snapshot(plan: Plan, scene, result) -> tuple[bytes | None, str | None]:
     try:
         from yieldgrasp.render import snapshot_pixels
 
-        return _png(snapshot_pixels(_render_input(plan, scene, result.timeseries))), None
+        return _png(snapshot_pixels(_render_input(plan, scene, result.timeseries, result.checks))), None
     except RenderError as exc:
         return None, f"no snapshot: {exc}"
 
@@ -267,7 +271,7 @@ def render_input(artifacts: RunArtifacts):
 
     The :class:`~yieldgrasp.render.RenderInput` that :func:`yieldgrasp.render.load_run` rebuilds from a saved folder.
     """
-    return _render_input(artifacts.plan, artifacts.scene, artifacts.result.timeseries)
+    return _render_input(artifacts.plan, artifacts.scene, artifacts.result.timeseries, artifacts.result.checks)
 
 
 def write_run(

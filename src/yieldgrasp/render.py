@@ -140,6 +140,7 @@ class FrameData:
         deflection_m: Deflection of the grasp station (m).
         twist_rad: Twist of the grasp station (rad).
         worst: Text naming the worst check so far.
+        verdict: The run's verdict (:func:`verdict_text`): every failing check, or that all pass; "" if unknown.
         yielded_joints: The fibre beam's yielded joints at this sample, shape (N,) bool; None for the flex rod.
         springback_m: Deflection recovered since the peak load (m), None before the unload (or without one).
     """
@@ -155,6 +156,7 @@ class FrameData:
     worst: str
     yielded_joints: np.ndarray | None = None
     springback_m: float | None = None
+    verdict: str = ""
 
 
 #: The static part of a :class:`RenderInput`, as saved in report.json's ``render`` section: name -> (unit, shape).
@@ -199,6 +201,7 @@ class RenderInput:
         rest_points_m: Axial rest positions of the rod vertices (m), shape (k,).
         criterion: ``tresca``, ``von_mises`` or ``hoffman``: how the rod is coloured.
         strengths_pa: ``(X_t, X_c, S)`` of an orthotropic beam, which ``hoffman`` reads (Pa); empty otherwise.
+        verdict: The run's verdict line (:func:`verdict_text` of its checks), drawn on every frame; "" if unknown.
     """
 
     model: object
@@ -219,6 +222,7 @@ class RenderInput:
     rest_points_m: np.ndarray
     criterion: str
     strengths_pa: tuple[float, ...] = ()
+    verdict: str = ""
 
     def __post_init__(self):
         for name in ("contact_rotations", "planned_points_m", "friction", "rest_points_m"):
@@ -263,7 +267,7 @@ class RenderInput:
         return out
 
     @classmethod
-    def from_dict(cls, saved: dict, model, timeseries) -> RenderInput:
+    def from_dict(cls, saved: dict, model, timeseries, verdict: str = "") -> RenderInput:
         """Rebuild from :meth:`to_dict`'s output, a model and a time series.
 
         Raises:
@@ -284,7 +288,7 @@ class RenderInput:
         for k in ("youngs_modulus_pa", "shear_modulus_pa", "yield_strength_pa"):
             values[k] = float(values[k])
         values["strengths_pa"] = tuple(float(x) for x in saved.get("strengths_pa", ()))
-        return cls(model=model, timeseries=ts, palm_body=palm_body_id(model), **values)
+        return cls(model=model, timeseries=ts, palm_body=palm_body_id(model), verdict=verdict, **values)
 
     def stress_limits(self, twist_rad: float = 0.0) -> dict:
         """What :func:`rod_stress_ratios` reads, at a station twist (rad)."""
@@ -702,6 +706,8 @@ def frame_lines(frame: FrameData, camera: str) -> list[str]:
     if frame.springback_m is not None:
         motion += f"   springback {frame.springback_m * 100:5.2f} cm"
     lines = [f"t = {frame.time_s:5.2f} s   load {100 * frame.load_fraction:5.1f} %   [{camera}]", motion, frame.worst]
+    if frame.verdict:  # the run's own verdict, so a picture of a failed run never reads "ok" alone
+        lines.append(frame.verdict)
     return lines if frame.yielded_joints is None else [*lines, YIELD_LEGEND]
 
 
@@ -764,6 +770,7 @@ def frame_data(run: RenderInput, index: int, data) -> FrameData:
         deflection_m=float(ts["tip_deflection_m"][index]),
         twist_rad=float(ts["tip_twist_rad"][index]),
         worst=worst_check_text(run, index),
+        verdict=run.verdict,
         yielded_joints=ts["yielded_joints"][index] if ts["yielded_joints"].shape[1] else None,
         springback_m=_springback_m(ts, index),
     )
@@ -775,6 +782,28 @@ def _springback_m(ts, index: int) -> float | None:
     if peak < 0 or index <= peak:
         return None
     return float(ts["tip_deflection_m"][peak] - ts["tip_deflection_m"][index])
+
+
+def verdict_text(checks, limit: int = 2) -> str:
+    """The run's verdict as one line: ``verdict: FAIL name value > limit unit; ...`` or that every check passes.
+
+    Args:
+        checks: The rollout's checks, :class:`~yieldgrasp.checks.Check` values or their report.json dicts.
+        limit: Failing checks named in full; the rest are counted.
+    """
+    rows = [c if isinstance(c, dict) else c.as_dict() for c in checks]
+    if not rows:
+        return ""
+    failed = [c for c in rows if not c["passed"]]
+    if not failed:
+        return f"verdict: PASS, all {len(rows)} checks"
+    named = [
+        f"{c['name']} {float(c['value']):.4g} {'<' if c.get('sense') == 'min' else '>'} {float(c['limit']):.4g} "
+        f"{c.get('unit', '')}".rstrip()
+        for c in failed[:limit]
+    ]
+    more = f" (+{len(failed) - limit} more)" if len(failed) > limit else ""
+    return "verdict: FAIL " + "; ".join(named) + more
 
 
 def worst_check_text(run: RenderInput, index: int) -> str:
@@ -890,7 +919,8 @@ def load_run(run_dir: str | Path) -> RenderInput:
             "or run it again"
         )
     try:
-        return RenderInput.from_dict(report["render"], model, ts)
+        verdict = verdict_text(report.get("rollout", {}).get("checks", []))
+        return RenderInput.from_dict(report["render"], model, ts, verdict)
     except (KeyError, TypeError, ValueError, IndexError) as exc:
         raise RenderError(
             f"{run_dir / 'report.json'} lacks what rendering needs ({type(exc).__name__}: {exc}); "
