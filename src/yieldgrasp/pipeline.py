@@ -298,7 +298,7 @@ def write_run(
     text = artifacts.plan.scenario.text
     folder.write_text("scenario.toml", text)
     folder.write_text("scene.xml", result.xml)
-    np.savez_compressed(folder.path("timeseries.npz"), **result.timeseries)
+    result.timeseries.save(folder.path("timeseries.npz"))  # with the contact and joint names and every unit
     for name, data in artifacts.plots:
         folder.path(name).write_bytes(data)
     if artifacts.snapshot_png is not None:

@@ -631,6 +631,8 @@ def _timeseries(plan: Plan, raw: dict[str, np.ndarray], schedule: PhaseSchedule,
         root_shear_stress_pa=st.shear_pa,
         root_equivalent_stress_pa=st.equivalent_pa,
         root_stress_ratio=st.equivalent_pa / scn.beam.material.yield_strength_pa,
+        contact_names=tuple(c.name for c in plan.grasp.contacts),
+        joint_names=plan.hand.grasp().joint_names,
     )
 
 

@@ -10,6 +10,7 @@ older callers keep working; :meth:`Timeseries.save` and :func:`load_timeseries` 
 from __future__ import annotations
 
 import dataclasses
+import json
 import zipfile
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
@@ -18,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from yieldgrasp.exceptions import OutputError
-from yieldgrasp.phases import CLOSE, HOLD, RAMP
+from yieldgrasp.phases import CLOSE, HOLD, PHASE_NAMES, RAMP
 
 
 def _key(unit: str, shape: str, doc: str, dtype: str = "float64", added: bool = False):
@@ -74,10 +75,18 @@ class Timeseries(Mapping):
         "-", "(T, N)", "per fibre-beam joint: a fibre or shear ring has yielded (mjData.plastic); N = 0 for the flex rod",
         "bool", True,
     )  # fmt: skip
+    contact_names: tuple[str, ...] = field(default=(), metadata={"label": True})
+    joint_names: tuple[str, ...] = field(default=(), metadata={"label": True})
 
     def __post_init__(self) -> None:
         n = None
-        for f in dataclasses.fields(self):
+        for name, width in (("contact_names", "contact_force_n"), ("joint_names", "joint_angle_rad")):
+            labels = tuple(str(x) for x in getattr(self, name))
+            object.__setattr__(self, name, labels)
+            columns = np.shape(getattr(self, width))[1] if np.ndim(getattr(self, width)) > 1 else 0
+            if labels and len(labels) != columns:
+                raise OutputError(f"time series {name} has {len(labels)} names for {columns} columns of {width}")
+        for f in _array_fields():
             a = np.array(getattr(self, f.name), dtype=f.metadata["dtype"], copy=True)
             a.setflags(write=False)
             object.__setattr__(self, f.name, a)
@@ -101,7 +110,8 @@ class Timeseries(Mapping):
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Timeseries):
             return NotImplemented
-        return all(np.array_equal(self[k], other[k], equal_nan=self[k].dtype.kind == "f") for k in KEYS)
+        same = (self.contact_names, self.joint_names) == (other.contact_names, other.joint_names)
+        return same and all(np.array_equal(self[k], other[k], equal_nan=self[k].dtype.kind == "f") for k in KEYS)
 
     __hash__ = None  # holds arrays
 
@@ -124,14 +134,129 @@ class Timeseries(Mapping):
         held = np.flatnonzero(self.in_hold)
         return int(held[-1]) if held.size else int(self.time_s.shape[0]) - 1
 
+    def labels(self, dim: str) -> list[str]:
+        """The coordinate labels of a dimension of :data:`DIMS` (contact and joint names, or numbered)."""
+        named = {"contact": self.contact_names, "joint": self.joint_names}.get(dim)
+        if named:
+            return list(named)
+        if dim in COMPONENTS:
+            return list(COMPONENTS[dim])
+        key, axis = next((k, dims.index(dim)) for k, dims in DIMS.items() if dim in dims)
+        prefix = {"contact": "c", "joint": "q"}.get(dim, f"{dim}_")
+        return [f"{prefix}{k + 1}" for k in range(getattr(self, key).shape[axis])]
+
+    def to_xarray(self):
+        """An ``xarray.Dataset``: every key a variable over ``time`` (s) and its other dimensions (:data:`DIMS`).
+
+        Coordinates: ``time`` (s), ``phase_name``, contact and joint names, component labels (``normal``,
+        ``tangent1``, ``tangent2``; ``x``, ``y``, ``z``; ``fx`` ... ``mz``); each variable's ``attrs`` carry its unit,
+        shape and meaning. Needs xarray (``pip install -e '.[data]'``).
+
+        Raises:
+            OutputError: xarray is not installed.
+        """
+        xr = _optional("xarray")
+        coords = {"time": ("time", self.time_s, {"units": "s"}), "phase_name": ("time", self.phase_names)}
+        for dim in sorted({d for dims in DIMS.values() for d in dims[1:]}):
+            coords[dim] = (dim, self.labels(dim))
+        data = {
+            key: (DIMS[key], getattr(self, key), {"units": meta["unit"], "shape": meta["shape"], "doc": meta["doc"]})
+            for key, meta in KEYS.items()
+            if key != "time_s"
+        }
+        return xr.Dataset(data, coords=coords, attrs={"source": "yieldgrasp rollout time series"})
+
+    def to_dataframe(self):
+        """A ``pandas.DataFrame``, one row per sample indexed by ``time_s``, one column per scalar of every key.
+
+        A column is named ``key`` for a (T,) key, else ``key[label, ...]`` (``contact_force_n[c1,normal]``);
+        ``df.attrs["units"]`` maps every column to its unit. Needs pandas (``pip install -e '.[data]'``).
+
+        Raises:
+            OutputError: pandas is not installed.
+        """
+        pd = _optional("pandas")
+        columns, units = {"phase_name": self.phase_names}, {"phase_name": "-"}
+        for key, meta in KEYS.items():
+            if key == "time_s":
+                continue
+            a = getattr(self, key)
+            if a.ndim == 1:
+                columns[key], units[key] = a, meta["unit"]
+                continue
+            labels = [self.labels(d) for d in DIMS[key][1:]]
+            for index in np.ndindex(*a.shape[1:]):
+                name = f"{key}[{','.join(lab[i] for lab, i in zip(labels, index, strict=True))}]"
+                columns[name], units[name] = a[(slice(None), *index)], meta["unit"]
+        df = pd.DataFrame(columns, index=pd.Index(self.time_s, name="time_s"))
+        df.attrs["units"] = units
+        return df
+
+    @property
+    def phase_names(self) -> np.ndarray:
+        """The phase of every sample by name (``close``, ``ramp``, ``hold``, ``unload``, ``rest``), (T,)."""
+        return np.asarray(PHASE_NAMES, dtype=object)[self.phase.astype(int)]
+
     def save(self, path: str | Path) -> Path:
-        """Write a compressed npz with every key."""
-        np.savez_compressed(path, **{k: getattr(self, k) for k in KEYS})
+        """Write a compressed npz with every key, the contact and joint names and every key's unit.
+
+        The names are ``contact_names`` and ``joint_names`` (string arrays); ``units`` is a JSON object
+        ``{key: unit}`` stored as a 0-d string array, so a reader without yieldgrasp has them too.
+        """
+        units = json.dumps({k: meta["unit"] for k, meta in KEYS.items()})
+        labels = {name: np.array(getattr(self, name), dtype=str) for name in LABELS}
+        np.savez_compressed(path, **{k: getattr(self, k) for k in KEYS}, **labels, units=np.array(units))
         return Path(path)
 
 
+def _array_fields() -> list[dataclasses.Field]:
+    return [f for f in dataclasses.fields(Timeseries) if not f.metadata.get("label")]
+
+
+def _optional(module: str):
+    """Import an optional data library, or say how to install it."""
+    import importlib
+
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        raise OutputError(
+            f"{module} is not installed; install the data extra (pip install -e '.[data]') for to_xarray / to_dataframe"
+        ) from None
+
+
 #: Every key: unit, shape, meaning, dtype, and whether older files may lack it.
-KEYS: dict[str, dict] = {f.name: dict(f.metadata) for f in dataclasses.fields(Timeseries)}
+KEYS: dict[str, dict] = {f.name: dict(f.metadata) for f in _array_fields()}
+#: The names a time series carries beside its arrays (stored in its npz).
+LABELS = ("contact_names", "joint_names")
+#: Component labels of the dimensions that have fixed ones.
+COMPONENTS = {
+    "contact_component": ("normal", "tangent1", "tangent2"),
+    "xyz": ("x", "y", "z"),
+    "wrench_component": ("fx", "fy", "fz", "mx", "my", "mz"),
+}
+_SHAPE_DIMS = {"T": "time", "n": "contact", "n_q": "joint", "nq": "qpos_index", "p": "passive_mode", "N": "beam_joint"}
+#: Which 3-vectors are in the planned contact frame (the rest of the (T, n, 3) and (T, 3) keys are x, y, z).
+_CONTACT_FRAME = {"contact_force_n", "planned_force_n", "predicted_force_n"}
+
+
+def _dims(key: str, shape: str) -> tuple[str, ...]:
+    """A key's dimension names from its documented shape: ``(T, n, 3)`` -> (time, contact, contact_component)."""
+    out = []
+    for part in (p.strip() for p in shape.strip("()").split(",")):
+        if not part:
+            continue
+        if part == "3":
+            out.append("contact_component" if key in _CONTACT_FRAME else "xyz")
+        elif part == "6":
+            out.append("wrench_component")
+        else:
+            out.append(_SHAPE_DIMS[part])
+    return tuple(out)
+
+
+#: Every key's dimensions, for :meth:`Timeseries.to_xarray`.
+DIMS: dict[str, tuple[str, ...]] = {k: _dims(k, meta["shape"]) for k, meta in KEYS.items()}
 
 
 def _legacy_phase(arrays: Mapping[str, np.ndarray]) -> np.ndarray:
@@ -185,8 +310,9 @@ def timeseries_from_mapping(arrays: Mapping[str, np.ndarray], source: str = "the
             f"{source} lacks {', '.join(missing)}: it was not written by 'yieldgrasp run'; rerun the scenario"
         )
     values = {k: arrays[k] if k in arrays else _LEGACY[k](arrays) for k in KEYS}
+    labels = {name: tuple(str(x) for x in np.asarray(arrays[name]).reshape(-1)) for name in LABELS if name in arrays}
     try:
-        return Timeseries(**values)
+        return Timeseries(**values, **labels)
     except (ValueError, TypeError) as exc:
         raise OutputError(f"{source} is malformed: {exc}") from None
 
