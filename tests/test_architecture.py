@@ -11,6 +11,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "yieldgrasp"
 #: Each module's stage in the pipeline; a module may import only modules of its own stage or earlier ones.
 STAGES = {
     "yieldgrasp.exceptions": 0,
+    "yieldgrasp.extras": 0,
     "yieldgrasp._gl": 0,
     "yieldgrasp.paths": 0,
     "yieldgrasp.runfolder": 0,

@@ -78,9 +78,7 @@ def test_without_the_data_libraries_the_error_says_what_to_install(ts, monkeypat
         return real(name, *a, **k)
 
     monkeypatch.setattr(importlib, "import_module", no_data)
-    with pytest.raises(
-        OutputError, match=r"xarray is not installed; install the data extra \(pip install -e '\.\[data\]'\)"
-    ):
+    with pytest.raises(OutputError, match=r"to_xarray: xarray is not installed; pip install -e '\.\[data\]'"):
         ts.to_xarray()
-    with pytest.raises(OutputError, match="pandas is not installed"):
+    with pytest.raises(OutputError, match="to_dataframe: pandas is not installed"):
         ts.to_dataframe()

@@ -151,12 +151,15 @@ def _check_videos(args, duration_s: float) -> None:
 
     Raises:
         RenderError: A bad --fps, --speed, --width or --height.
+        OutputError: imageio-ffmpeg (the extra ``video``) is not installed.
         RunBudgetError: The videos would have more frames than the bound.
     """
     from yieldgrasp.exceptions import RunBudgetError
+    from yieldgrasp.extras import require
     from yieldgrasp.render import check_video_options, video_frame_count
 
     check_video_options(args.fps, args.speed, args.width, args.height)
+    require("video", "mp4 videos (H.264 through imageio-ffmpeg's ffmpeg)")  # before the rollout, not after it
     frames = sum(video_frame_count(duration_s, v[2], args.speed) for v in _video_plan(args))
     if frames > args.max_frames:
         raise RunBudgetError(

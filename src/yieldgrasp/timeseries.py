@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from yieldgrasp.exceptions import OutputError
+from yieldgrasp.extras import load
 from yieldgrasp.phases import CLOSE, HOLD, PHASE_NAMES, RAMP
 
 
@@ -155,7 +156,7 @@ class Timeseries(Mapping):
         Raises:
             OutputError: xarray is not installed.
         """
-        xr = _optional("xarray")
+        xr = load("xarray", "data", "Timeseries.to_xarray")
         coords = {"time": ("time", self.time_s, {"units": "s"}), "phase_name": ("time", self.phase_names)}
         for dim in sorted({d for dims in DIMS.values() for d in dims[1:]}):
             coords[dim] = (dim, self.labels(dim))
@@ -175,7 +176,7 @@ class Timeseries(Mapping):
         Raises:
             OutputError: pandas is not installed.
         """
-        pd = _optional("pandas")
+        pd = load("pandas", "data", "Timeseries.to_dataframe")
         columns, units = {"phase_name": self.phase_names}, {"phase_name": "-"}
         for key, meta in KEYS.items():
             if key == "time_s":
@@ -211,18 +212,6 @@ class Timeseries(Mapping):
 
 def _array_fields() -> list[dataclasses.Field]:
     return [f for f in dataclasses.fields(Timeseries) if not f.metadata.get("label")]
-
-
-def _optional(module: str):
-    """Import an optional data library, or say how to install it."""
-    import importlib
-
-    try:
-        return importlib.import_module(module)
-    except ImportError:
-        raise OutputError(
-            f"{module} is not installed; install the data extra (pip install -e '.[data]') for to_xarray / to_dataframe"
-        ) from None
 
 
 #: Every key: unit, shape, meaning, dtype, and whether older files may lack it.

@@ -64,11 +64,13 @@ def _print_summary(result, out: Path) -> None:
 
 def cmd_sweep(args) -> int:
     """Run ``yieldgrasp sweep``; with no sweep named, list the packaged sweeps."""
+    from yieldgrasp.extras import require
     from yieldgrasp.sweep import load_sweep, packaged_sweeps, run_sweep
 
     if args.sweep is None:
         print("\n".join(packaged_sweeps()))
         return 0
+    require("sweep", "yieldgrasp sweep's Parquet and CSV tables")  # before any case runs
     spec = load_sweep(args.sweep)
     out = Path(args.out) if args.out else Path("sweeps") / spec.name
     result = run_sweep(

@@ -95,7 +95,9 @@ class SweepStore:
 
     def write_tables(self, rows: list[dict[str, Any]]) -> dict[str, Path]:
         """``results.parquet`` and ``results.csv``: every row, the union of columns, missing values empty (null)."""
-        import pyarrow as pa
+        from yieldgrasp.extras import load
+
+        pa = load("pyarrow", "sweep", "a sweep's Parquet and CSV tables")
         import pyarrow.csv
         import pyarrow.parquet
 
