@@ -16,7 +16,6 @@ files safe:
 from __future__ import annotations
 
 import errno
-import fcntl
 import json
 import math
 import os
@@ -57,18 +56,54 @@ def is_run_folder(path: str | Path) -> bool:
     return (Path(path) / MARKER).is_file()
 
 
+def umask() -> int:
+    """The process's file-mode creation mask (read by setting it, so set back at once)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def honour_umask(path: Path, directory: bool = False) -> None:
+    """Give a file or folder made by ``tempfile`` (0600 / 0700) the mode a plain ``open``/``mkdir`` would give it.
+
+    ``tempfile`` creates private files, right for the hidden temporary but not for what stays: a run folder or a
+    sweep table the user's group or tools should read as their other files (the umask decides, as for any file).
+    """
+    os.chmod(path, (0o777 if directory else 0o666) & ~umask())
+
+
+def _lock_nonblocking(fd: int) -> None:
+    """An exclusive lock on an open file that fails at once when held: ``flock`` on POSIX, ``msvcrt`` on Windows.
+
+    Imported here, not at the top: a platform without ``fcntl`` still plans and solves (only writing needs a lock).
+    """
+    try:
+        import fcntl
+    except ImportError:  # Windows
+        try:
+            import msvcrt
+        except ImportError:
+            raise OutputError(
+                "this Python has neither fcntl nor msvcrt, so no file lock: yieldgrasp cannot keep two writers of one "
+                "folder apart here; plan with 'yieldgrasp solve', or run on Linux, macOS or Windows"
+            ) from None
+        msvcrt.locking(fd, msvcrt.LK_NBLCK, 1)
+        return
+    fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+
+
 class _Lock:
-    """An exclusive, non-blocking ``flock`` on ``path``, removed on release."""
+    """An exclusive, non-blocking lock on ``path`` (:func:`_lock_nonblocking`), removed on release."""
 
     def __init__(self, path: Path, target: Path):
         self.path = path
         while True:
             fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
             try:
-                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                _lock_nonblocking(fd)
             except OSError as exc:
                 os.close(fd)
-                if exc.errno not in (errno.EAGAIN, errno.EACCES):
+                if exc.errno not in (errno.EAGAIN, errno.EACCES, errno.EDEADLK):
                     raise
                 holder = path.read_text(encoding="utf-8", errors="replace").strip() or "?"
                 raise OutputError(
@@ -124,6 +159,7 @@ class RunFolder:
         try:
             self._check_replaceable()
             self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.target.name}.", dir=parent))
+            honour_umask(self.tmp, directory=True)  # mkdtemp's 0700 would stay on the committed folder
             (self.tmp / MARKER).write_text(MARKER_TEXT, encoding="utf-8")
         except OSError as exc:
             self._release()

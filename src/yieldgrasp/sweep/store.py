@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from yieldgrasp.exceptions import OutputError
+from yieldgrasp.runfolder import honour_umask
 
 FORMAT = 1  # row layout version, part of the manifest: a resume never mixes layouts
 
@@ -29,6 +30,7 @@ def atomic_write(path: Path, data: bytes) -> None:
             fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
+        honour_umask(Path(tmp))  # mkstemp's 0600 would stay on the result
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
@@ -108,6 +110,7 @@ class SweepStore:
             fd, tmp = tempfile.mkstemp(dir=self.folder, prefix=f".results.{kind}.", suffix=".tmp")
             os.close(fd)
             write(table, tmp)  # Arrow writes the shortest text that reads back to the same double
+            honour_umask(Path(tmp))
             os.replace(tmp, out[kind])
         return out
 
