@@ -13,6 +13,7 @@ import pyarrow.csv
 import pyarrow.parquet
 import pytest
 
+from yieldgrasp.cli import main
 from yieldgrasp.exceptions import OutputError, ScenarioError
 from yieldgrasp.scenario import load_scenario, with_overrides
 from yieldgrasp.sweep import load_sweep, packaged_sweeps, parse_sweep, run_case, run_sweep
@@ -121,6 +122,21 @@ sigma = 0.1
         ('scenario = "paper"', "at least one swept key"),
         ('scenario = "paper"\nmap = ["a", "b"]\n[parameters."beam.length_m"]\nvalues = [1]', "map = "),
         ("scenario = ", "broken TOML"),
+        # Issue 26: values the scenario refuses made every case an error row; now refused with the file.
+        (
+            'scenario = "paper"\n[parameters."contacts.friction_coefficient"]\nvalues = ["high", 0.8]',
+            "parameters.'contacts.friction_coefficient' = 'high': contacts.friction_coefficient = 'high' is not allowed",
+        ),
+        ('scenario = "paper"\n[parameters."contacts.friction_coefficient"]\nvalues = [true]', "= True: "),
+        ('scenario = "paper"\n[parameters."failure.wrench[9]"]\nvalues = [1.0]', "index 0..5"),
+        (
+            'scenario = "paper"\n[parameters."contacts.friction_coefficient"]\ndistribution = "uniform"\nlow = -1\nhigh = 1',
+            "= -1.0: contacts.friction_coefficient = -1.0 is not allowed",
+        ),
+        (
+            'scenario = "paper"\n[parameters."beam.youngs_modulus_pa"]\ndistribution = "normal"\nmean = -1\nstd = 1',
+            "beam.youngs_modulus_pa = -1.0 is not allowed",
+        ),
     ],
 )
 def test_bad_sweep_files_get_a_scenario_error_naming_the_problem(change, message):
@@ -366,3 +382,19 @@ def test_local_and_ray_engines_give_identical_rows(tmp_path):
     assert local_a.rows == ray_a.rows
     assert local_r.rows == ray_r.rows
     assert "check_root_yields_passed" in local_r.rows[0]
+
+
+def test_a_sweep_whose_every_case_fails_exits_2_naming_the_first_error(tmp_path, capsys):
+    """Issue 26: such a sweep exited 0. The values validate (the station lies on the beam); every rollout refuses it
+    (it lies between two rod edge centres)."""
+    path = tmp_path / "all-bad.toml"
+    path.write_text('scenario = "paper-elastic"\n[parameters."beam.grasp_station_m"]\nvalues = [0.3025]\n')
+    assert main(["sweep", str(path), "--out", str(tmp_path / "out"), "--workers", "1", "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "every one of the 1 cases failed; the first (case 0): SimulationError:" in err
+    assert (tmp_path / "out" / "results.csv").exists()  # the rows are kept, with their errors
+
+
+def test_address_without_the_ray_engine_is_refused(capsys):
+    assert main(["sweep", "paper-uncertainty", "--address", "ray://host:10001"]) == 2
+    assert "names a Ray cluster, but the engine is 'local'" in capsys.readouterr().err

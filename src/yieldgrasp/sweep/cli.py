@@ -15,6 +15,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from yieldgrasp.exceptions import YieldGraspError
 from yieldgrasp.sweep.engines import ENGINES
 
 
@@ -71,6 +72,11 @@ def cmd_sweep(args) -> int:
         print("\n".join(packaged_sweeps()))
         return 0
     require("sweep", "yieldgrasp sweep's Parquet and CSV tables")  # before any case runs
+    if args.address and args.engine != "ray":
+        raise YieldGraspError(
+            f"--address {args.address!r} names a Ray cluster, but the engine is {args.engine!r}: add --engine ray, or "
+            "drop --address to run on this machine's process pool"
+        )
     spec = load_sweep(args.sweep)
     out = Path(args.out) if args.out else Path("sweeps") / spec.name
     result = run_sweep(
@@ -84,6 +90,13 @@ def cmd_sweep(args) -> int:
         progress=None if args.quiet else sys.stderr,
     )
     _print_summary(result, out)
+    errors = [r for r in result.rows if r.get("status") != "ok"]
+    if result.rows and len(errors) == len(result.rows):  # nothing was computed: not a result, an input problem
+        first = errors[0]
+        raise YieldGraspError(
+            f"every one of the {len(errors)} cases failed; the first (case {first['case']}): {first['error_type']}: "
+            f"{first['error']} (the rows are in {out})"
+        )
     return 0
 
 

@@ -40,7 +40,7 @@ from typing import Any
 import numpy as np
 
 from yieldgrasp.exceptions import ScenarioError
-from yieldgrasp.scenario import FLOATS, SCHEMA, Scenario, load_scenario
+from yieldgrasp.scenario import FLOATS, SCHEMA, Scenario, load_scenario, with_overrides
 
 DISTRIBUTIONS: dict[str, tuple[str, ...]] = {
     "grid": ("values",),  # or low, high, count
@@ -257,6 +257,33 @@ def _parameter(key: str, t: Any, scenario: Scenario) -> tuple[Parameter | None, 
     return (None if problems else Parameter(key, dist, (), args, bool(relative), base)), problems
 
 
+def _representatives(par: Parameter) -> list[Any]:
+    """The values that stand for all a parameter can give the scenario (``relative`` scaling applied).
+
+    Every grid value, a uniform's ends, a normal's mean, a log-normal's median.
+    """
+    a = dict(par.args)
+    raw = {"grid": list(par.values), "uniform": [a.get("low"), a.get("high")]}.get(
+        par.distribution, [a.get("mean", a.get("median"))]
+    )
+    return list(dict.fromkeys(par.scaled(v) for v in raw))  # distinct, in order
+
+
+def value_problems(par: Parameter, scenario: Scenario) -> list[str]:
+    """Each representative value of a parameter applied to the base scenario, validated as a file would be.
+
+    A grid of strings for a number, a wrench index out of range, a uniform range that leaves the allowed one: each
+    would make every case of the sweep an error row; found here, before any case runs, with the scenario's message.
+    """
+    problems = []
+    for value in _representatives(par):
+        try:
+            with_overrides(scenario, {par.key: value})
+        except ScenarioError as exc:
+            problems += [f"parameters.{par.key!r} = {value!r}: {p}" for p in exc.problems]
+    return problems
+
+
 def _base_scenario(ref: Any, base_dir: Path | None) -> tuple[Scenario | None, list[str]]:
     if not isinstance(ref, str):
         return None, [f"scenario = {ref!r} must be a packaged scenario name or a path"]
@@ -307,7 +334,7 @@ def parse_sweep(text: str, source: str = "<string>", base_dir: Path | None = Non
     if scenario is not None and isinstance(data.get("parameters"), dict):
         for key, table in data["parameters"].items():
             par, more = _parameter(key, table, scenario)
-            problems += more
+            problems += more if par is None else value_problems(par, scenario)
             params += [par] if par else []
     keys = [p.key for p in params]
     map_keys = data.get("map", keys[:2])
