@@ -357,7 +357,9 @@ def test_cli_lists_and_runs(tmp_path, capsys):
         == 0
     )
     text = capsys.readouterr().out
-    assert "64 cases" in text and "P(grasp holds)" in text
+    # Analysis only, "holds" is the plan's feasibility, said as such, with 95 % intervals (issue 24).
+    assert "64 cases" in text and "P(plan feasible) = " in text and "P(rollout held)" not in text
+    assert "95 % Wilson score interval" in text and "]   P(beam yields) = " in text
     assert sweep_main(["sweep", "paper-uncertainty", "--analysis-only", "--out", str(out), "--quiet"]) == 2
     assert sweep_main(["sweep", "no-such-sweep"]) == 2
 
@@ -398,3 +400,30 @@ def test_a_sweep_whose_every_case_fails_exits_2_naming_the_first_error(tmp_path,
 def test_address_without_the_ray_engine_is_refused(capsys):
     assert main(["sweep", "paper-uncertainty", "--address", "ray://host:10001"]) == 2
     assert "names a Ray cluster, but the engine is 'local'" in capsys.readouterr().err
+
+
+def test_wilson_interval_against_scipy_and_its_edge_cases():
+    from scipy.stats import binomtest
+
+    from yieldgrasp.sweep.summary import wilson_interval
+
+    for k, n in [(0, 10), (10, 10), (3, 10), (50, 64), (1, 1), (999, 1000)]:
+        ref = binomtest(k, n).proportion_ci(confidence_level=0.95, method="wilson")
+        assert wilson_interval(k, n) == pytest.approx((ref.low, ref.high), abs=1e-12)
+    assert wilson_interval(0, 0) is None
+    lo, hi = wilson_interval(64, 64)
+    assert hi == 1.0 and lo == pytest.approx(0.9434, abs=1e-4)  # all held: not [1, 1]
+
+
+def test_summary_names_what_holds_means_and_carries_intervals():
+    from yieldgrasp.sweep.summary import HOLDS_MEANS, summarize
+
+    spec = parse_sweep(GRID)
+    rows = [{"case": i, "status": "ok", "holds": i % 2 == 0, "yields": True, **dict(c.overrides)}
+            for i, c in enumerate(spec.cases())]  # fmt: skip
+    for analysis_only in (True, False):
+        s = summarize(rows, spec, analysis_only)
+        assert s["holds_means"] == HOLDS_MEANS[analysis_only]
+        assert s["p_holds"] == 0.5 and s["p_holds_ci95"][0] < 0.5 < s["p_holds_ci95"][1]
+        assert all("p_holds_ci95" in b for bins in s["per_parameter"].values() for b in bins)
+    assert HOLDS_MEANS[True] != HOLDS_MEANS[False]

@@ -92,6 +92,37 @@ class Plan:
             return None
         return abs(self.forces_qp.norm - self.forces.norm) / max(self.forces.norm, 1e-300)
 
+    def summary_rows(self) -> list[tuple[str, str]]:
+        """The plan in a few ``(what, value)`` rows: what ``repr``, notebooks and ``_repr_html_`` show."""
+        a = self.assessment
+        rows = [
+            ("scenario", self.scenario.name),
+            ("w_d (N, N*m)", f"{np.round(self.task_wrench, 4).tolist()} ({self.wrench_source})"),
+            ("beam", f"safety ratio {a.safety_ratio:.4g} ({'yields' if a.fails else 'does not yield'}), "
+                     f"{'within' if a.within_limits else 'breaks'} the limits"),
+            ("forces", f"||f|| = {self.forces.norm:.6g} N, {self.forces.status}, active {', '.join(self.forces.active)}"),
+            ("commands", f"{np.round(self.torques_n_m, 4).tolist()}"),
+        ]  # fmt: skip
+        return rows
+
+    def __repr__(self) -> str:
+        """One line a person can read (the fields hold arrays and a whole grasp analysis: 45,570 characters)."""
+        return "Plan(" + "; ".join(f"{k}: {v}" for k, v in self.summary_rows()) + ")"
+
+    def _repr_html_(self) -> str:
+        """A small table for notebooks."""
+        return html_table("Plan", self.summary_rows())
+
+
+def html_table(title: str, rows: list[tuple[str, str]]) -> str:
+    """An HTML table of ``(what, value)`` rows, escaped."""
+    import html
+
+    body = "".join(
+        f"<tr><th style='text-align:left'>{html.escape(k)}</th><td>{html.escape(v)}</td></tr>" for k, v in rows
+    )
+    return f"<table><caption>{html.escape(title)}</caption>{body}</table>"
+
 
 def scenario_hand(scenario: Scenario):
     """The scenario's hand (:class:`~yieldgrasp.hands.base.Hand`): the planar finger, or an MJCF hand.

@@ -110,6 +110,31 @@ class RolloutResult:
         """Simulated seconds per wall second."""
         return float(self.timeseries["time_s"][-1]) / self.wall_s if self.wall_s > 0 else math.inf
 
+    def summary_rows(self) -> list[tuple[str, str]]:
+        """The verdict and every check as ``(what, value)`` rows (``repr``, ``_repr_html_``)."""
+        failed = [c.name for c in self.checks if not c.passed]
+        rows = [("verdict", "PASS" if self.passed else "FAIL: " + ", ".join(failed))]
+        rows += [
+            (c.name, f"{c.value:.5g} {'<=' if c.sense == 'max' else '>='} {c.limit:.4g} {c.unit} "
+                     f"{'pass' if c.passed else 'FAIL'}")
+            for c in self.checks
+        ]  # fmt: skip
+        rows.append(
+            ("simulated", f"{self.timeseries.time_s[-1]:.3g} s, {self.steps} steps, hold ended {self.hold_end}")
+        )
+        return rows
+
+    def __repr__(self) -> str:
+        """The verdict and the checks, not the arrays."""
+        head, *checks = self.summary_rows()
+        return f"RolloutResult({head[1]}; " + "; ".join(f"{k} {v}" for k, v in checks) + ")"
+
+    def _repr_html_(self) -> str:
+        """A table for notebooks."""
+        from yieldgrasp.plan import html_table
+
+        return html_table("RolloutResult", self.summary_rows())
+
 
 def scene_for_plan(plan: Plan) -> SceneModel:
     """The scene for a plan: actuators sized to three times its largest torque (at least 10 N*m).

@@ -37,8 +37,11 @@ def add_sweep_parser(subparsers) -> argparse.ArgumentParser:
     return s
 
 
-def _fmt(p: float | None) -> str:
-    return "  n/a" if p is None else f"{p:5.3f}"
+def _fmt(p: float | None, ci: list[float] | None = None) -> str:
+    """A probability and, when given, its 95 % interval."""
+    if p is None:
+        return "  n/a"
+    return f"{p:5.3f}" if ci is None else f"{p:5.3f} [{ci[0]:.3f}, {ci[1]:.3f}]"
 
 
 def _print_summary(result, out: Path) -> None:
@@ -47,15 +50,20 @@ def _print_summary(result, out: Path) -> None:
         f"{s['sweep']}: {s['cases']} cases ({result.ran} run now), {s['finished']} finished, "
         f"{s['cases'] - s['finished']} errors, {result.wall_s:.1f} s"
     )
+    holds = "P(plan feasible)" if s["holds_means"].startswith("the plan is feasible") else "P(rollout held)"
     print(
-        f"  P(grasp holds) = {_fmt(s['p_holds'])}   P(beam yields) = {_fmt(s['p_yields'])}   "
-        f"P(both) = {_fmt(s['p_holds_and_yields'])}"
+        f"  {holds} = {_fmt(s['p_holds'], s['p_holds_ci95'])}   P(beam yields) = "
+        f"{_fmt(s['p_yields'], s['p_yields_ci95'])}   P(both) = {_fmt(s['p_holds_and_yields'], s['p_holds_and_yields_ci95'])}"
     )
+    print(f"  ({s['holds_means']}; in brackets: {s['interval']})")
     for key, bins in s["per_parameter"].items():
         print(f"  {key}:")
         for b in bins:
             where = f"= {b['value']}" if "value" in b else f"in [{b['low']:.6g}, {b['high']:.6g}]"
-            print(f"    {where:<32} {b['cases']:6d} cases  holds {_fmt(b['p_holds'])}  yields {_fmt(b['p_yields'])}")
+            print(
+                f"    {where:<32} {b['cases']:6d} cases  {holds[2:-1]} {_fmt(b['p_holds'], b['p_holds_ci95'])}  "
+                f"yields {_fmt(b['p_yields'], b['p_yields_ci95'])}"
+            )
     for kind, e in s["errors"].items():
         print(f"  error {kind}: {e['cases']} cases, first case {e['first_case']}: {e['message']}")
     if s["worst_case"] is not None:

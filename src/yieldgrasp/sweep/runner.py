@@ -121,7 +121,7 @@ def run_sweep(
 def _finish(spec: SweepSpec, store: SweepStore, ran: int, wall_s: float) -> SweepResult:
     rows = store.rows()
     files = store.write_tables(rows)
-    summary = summarize(rows, spec)
+    summary = summarize(rows, spec, bool(store.manifest["analysis_only"]))
     files["summary"] = store.folder / "summary.json"
     atomic_write(files["summary"], json.dumps(summary, indent=1, allow_nan=True).encode())
     path = plot_feasibility(rows, spec, store.folder / "feasibility.png")

@@ -19,6 +19,30 @@ from yieldgrasp.sweep.spec import SweepSpec
 BINS = 5  # quantile bins per distributed parameter
 
 
+#: z of a two-sided 95 % interval.
+Z95 = 1.959963984540054
+#: What "holds" means in the rows, by sweep kind: said in every summary, since the two are different claims.
+HOLDS_MEANS = {
+    True: "the plan is feasible: the force problem (eq. 16-19) has a certified optimum (analysis only, no rollout)",
+    False: "the rollout held: every grasp check passed in MuJoCo",
+}
+
+
+def wilson_interval(successes: int, n: int, z: float = Z95) -> tuple[float, float] | None:
+    """Wilson's score interval of a binomial proportion (two-sided, 95 % at the default z); None for n = 0.
+
+    ``(p + z^2/2n -+ z sqrt(p(1-p)/n + z^2/4n^2)) / (1 + z^2/n)`` with p = k/n: unlike p -+ z sqrt(p(1-p)/n) it
+    stays inside [0, 1] and is not empty at k = 0 or k = n (64 draws that all hold give [0.943, 1], not [1, 1]).
+    """
+    if n <= 0:
+        return None
+    p = successes / n
+    centre = p + z * z / (2 * n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
+    lo, hi = (centre - half) / (1 + z * z / n), (centre + half) / (1 + z * z / n)
+    return max(0.0, lo), min(1.0, hi)
+
+
 def _p(flags: list[bool]) -> float | None:
     return float(np.mean(flags)) if flags else None
 
@@ -55,16 +79,26 @@ def _bins(spec: SweepSpec, key: str, ok: list[dict[str, Any]]) -> list[dict[str,
     return out
 
 
-def _probabilities(rows: list[dict[str, Any]]) -> dict[str, float | None]:
-    return {
-        "p_holds": _p([bool(r["holds"]) for r in rows]),
-        "p_yields": _p([bool(r["yields"]) for r in rows]),
-        "p_holds_and_yields": _p([bool(r["holds"]) and bool(r["yields"]) for r in rows]),
+def _probabilities(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """Each probability with its 95 % Wilson interval (``..._ci95``, [low, high]; None without rows)."""
+    flags = {
+        "p_holds": [bool(r["holds"]) for r in rows],
+        "p_yields": [bool(r["yields"]) for r in rows],
+        "p_holds_and_yields": [bool(r["holds"]) and bool(r["yields"]) for r in rows],
     }
+    out: dict[str, Any] = {}
+    for name, f in flags.items():
+        ci = wilson_interval(sum(f), len(f))
+        out[name], out[f"{name}_ci95"] = _p(f), None if ci is None else list(ci)
+    return out
 
 
-def summarize(rows: list[dict[str, Any]], spec: SweepSpec) -> dict[str, Any]:
-    """Probabilities overall and per parameter (bins), errors by type, and the worst case."""
+def summarize(rows: list[dict[str, Any]], spec: SweepSpec, analysis_only: bool = False) -> dict[str, Any]:
+    """Probabilities with their intervals overall and per parameter (bins), errors by type, and the worst case.
+
+    ``holds_means`` says what "holds" is in this sweep (:data:`HOLDS_MEANS`): a feasible plan when analysis-only,
+    a rollout that held otherwise.
+    """
     ok = [r for r in rows if r["status"] == "ok"]
     errors: dict[str, dict[str, Any]] = {}
     for r in rows:
@@ -77,6 +111,8 @@ def summarize(rows: list[dict[str, Any]], spec: SweepSpec) -> dict[str, Any]:
         "cases": len(rows),
         "finished": len(ok),
         "errors": errors,
+        "holds_means": HOLDS_MEANS[bool(analysis_only)],
+        "interval": "95 % Wilson score interval of each probability (p_..._ci95)",
         **_probabilities(ok),
         "per_parameter": {p.key: _bins(spec, p.key, ok) for p in spec.parameters},
         "worst_case": None if worst is None else {k: worst[k] for k in worst if k not in ("error", "error_type")},
