@@ -427,3 +427,43 @@ def test_summary_names_what_holds_means_and_carries_intervals():
         assert s["p_holds"] == 0.5 and s["p_holds_ci95"][0] < 0.5 < s["p_holds_ci95"][1]
         assert all("p_holds_ci95" in b for bins in s["per_parameter"].values() for b in bins)
     assert HOLDS_MEANS[True] != HOLDS_MEANS[False]
+
+
+# --- budgets (issue 26: sweeps and syntheses without bound) ------------------------------------------
+
+
+def test_too_many_cases_are_refused_before_a_case_is_made(tmp_path, capsys):
+    big = tmp_path / "big.toml"
+    big.write_text(
+        'scenario = "paper"\nsamples = 1000000000\n[parameters."contacts.friction_coefficient"]\n'
+        'distribution = "uniform"\nlow = 0.6\nhigh = 1.2\n'
+    )
+    assert parse_sweep(big.read_text()).case_count == 1_000_000_000  # counted, not made
+    assert main(["sweep", str(big), "--analysis-only", "--out", str(tmp_path / "o")]) == 2
+    assert "has 1,000,000,000 cases" in capsys.readouterr().err and not (tmp_path / "o").exists()
+    with pytest.raises(ScenarioError, match="count = 1,000,000,000 is past the bound"):
+        parse_sweep(
+            'scenario = "paper"\n[parameters."beam.length_m"]\ndistribution = "grid"\nlow = 0.3\nhigh = 0.5\ncount = 1000000000'
+        )
+
+
+def test_a_rollout_sweep_whose_longest_case_is_past_the_rollout_budget_is_refused(tmp_path, capsys):
+    from yieldgrasp.exceptions import RunBudgetError
+    from yieldgrasp.sweep.spec import check_sweep_budget
+
+    spec = parse_sweep('scenario = "paper"\n[parameters."simulation.max_hold_s"]\nvalues = [8.0, 100000.0]')
+    with pytest.raises(RunBudgetError, match=r"longest case \(simulation.max_hold_s = 100000.0\)"):
+        check_sweep_budget(spec, analysis_only=False)
+    check_sweep_budget(spec, analysis_only=True)  # no rollout: only the count counts
+    check_sweep_budget(spec, analysis_only=False, max_vertex_steps=1e10)  # allowed when asked
+    with pytest.raises(RunBudgetError, match="past the bound of 3"):
+        check_sweep_budget(parse_sweep(GRID), analysis_only=False, max_cases=3)
+
+
+def test_synthesis_refuses_a_bad_seed_and_a_budget_without_bound(capsys):
+    assert main(["synthesize", "paper", "--seed", "-1"]) == 2
+    assert "--seed -1 is not allowed: it must be in [0, 2**32 - 1]" in capsys.readouterr().err
+    assert main(["synthesize", "paper", "--budget", "1000"]) == 2
+    assert "past the bound of 200" in capsys.readouterr().err
+    assert main(["synthesize", "paper", "--top", "5", "--budget", "2"]) == 2
+    assert "cannot come from budget = 2" in capsys.readouterr().err

@@ -41,7 +41,7 @@ from yieldgrasp.forces import (
 )
 from yieldgrasp.grasp import analyze_grasp
 from yieldgrasp.plan import task_wrench
-from yieldgrasp.scenario import Scenario, with_overrides
+from yieldgrasp.scenario import Scenario, check_rollout_budget, with_overrides
 
 OBJECTIVES = ("torque", "margin", "force")
 PENALTY = 1e6  # above every feasible objective value (N*m, N, or a fraction)
@@ -525,10 +525,11 @@ def synthesize(
     """
     if objective not in OBJECTIVES:
         raise YieldGraspError(f"objective {objective!r} is not known; use one of {', '.join(OBJECTIVES)}")
-    if budget < 1 or top < 1:
-        raise YieldGraspError(f"top = {top} and budget = {budget} must both be at least 1; use e.g. top 3, budget 12")
+    _check_search(seed, top, budget)
     margin = SYNTHESIS_FRICTION_MARGIN if min_friction_margin is None else float(min_friction_margin)
     planning = planning_scenario(scenario, margin)
+    if rollouts:  # every validation rollout is one of these
+        check_rollout_budget(planning.simulation, plasticity=planning.plasticity)
     family = grasp_family(planning)
     family.overrides(planning, *family.start(planning))  # can this hand be placed at all? (a clear error if not)
     grid = family.grid if grid is None else grid
@@ -552,6 +553,33 @@ def synthesize(
         objective, baselines[0][0], best, best_scn, tuple(checked), grid_values, len(seen), tuple(baselines),
         float(np.max(planning.contact_limits.friction_margin)),
     )  # fmt: skip
+
+
+#: The most validation rollouts one synthesis may spend (a rollout of the plastic paper is about 1.5 s here).
+MAX_SYNTHESIS_BUDGET = 200
+
+
+def _check_search(seed: int, top: int, budget: int) -> None:
+    """Refuse a search that cannot run or would run without bound, before any work.
+
+    Raises:
+        YieldGraspError: A seed outside [0, 2**32 - 1] (numpy's), top or budget below 1, top above budget, or a
+            budget above :data:`MAX_SYNTHESIS_BUDGET`.
+    """
+    problems = []
+    if not 0 <= seed <= 2**32 - 1:
+        problems.append(f"--seed {seed} is not allowed: it must be in [0, 2**32 - 1]")
+    if budget < 1 or top < 1:
+        problems.append(f"top = {top} and budget = {budget} must both be at least 1; use e.g. top 3, budget 12")
+    elif top > budget:
+        problems.append(f"top = {top} passing candidates cannot come from budget = {budget} rollouts: raise --budget")
+    if budget > MAX_SYNTHESIS_BUDGET:
+        problems.append(
+            f"--budget {budget} rollouts is past the bound of {MAX_SYNTHESIS_BUDGET} (about 1.5 s each for the plastic "
+            "paper here): lower it; a search that needs more is a sweep (yieldgrasp sweep)"
+        )
+    if problems:
+        raise YieldGraspError("; ".join(problems))
 
 
 def _about(scenario: Scenario, planning: Scenario, c: Candidate, objective: str) -> str:

@@ -16,6 +16,7 @@ import sys
 from pathlib import Path
 
 from yieldgrasp.exceptions import YieldGraspError
+from yieldgrasp.scenario import MAX_VERTEX_STEPS
 from yieldgrasp.sweep.engines import ENGINES
 
 
@@ -33,6 +34,14 @@ def add_sweep_parser(subparsers) -> argparse.ArgumentParser:
     s.add_argument("--analysis-only", action="store_true", help="stop after the plan (no MuJoCo rollout)")
     s.add_argument("--address", help="Ray cluster address for --engine ray (default: start Ray locally)")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
+    s.add_argument(
+        "--max-cases", type=int, default=None,
+        help="allow more cases than the bound (5,000,000 analysis-only, 10,000 with rollouts)",
+    )  # fmt: skip
+    s.add_argument(
+        "--max-vertex-steps", type=float, default=MAX_VERTEX_STEPS,
+        help=f"refuse a case's rollout of more time steps x rod vertices than this (default {MAX_VERTEX_STEPS:g})",
+    )  # fmt: skip
     s.set_defaults(func=cmd_sweep)
     return s
 
@@ -96,6 +105,8 @@ def cmd_sweep(args) -> int:
         analysis_only=args.analysis_only,
         address=args.address,
         progress=None if args.quiet else sys.stderr,
+        max_cases=args.max_cases,
+        max_vertex_steps=args.max_vertex_steps,
     )
     _print_summary(result, out)
     errors = [r for r in result.rows if r.get("status") != "ok"]

@@ -12,10 +12,11 @@ from typing import Any, TextIO
 
 from yieldgrasp.exceptions import YieldGraspError
 from yieldgrasp.provenance import package_versions, provenance
+from yieldgrasp.scenario import MAX_VERTEX_STEPS
 from yieldgrasp.sweep.cases import Chunk
 from yieldgrasp.sweep.engines import ENGINES, default_workers, run_local, run_ray
 from yieldgrasp.sweep.progress import Progress
-from yieldgrasp.sweep.spec import SweepSpec
+from yieldgrasp.sweep.spec import SweepSpec, check_sweep_budget
 from yieldgrasp.sweep.store import SweepStore, atomic_write
 from yieldgrasp.sweep.summary import plot_feasibility, summarize, worst_case_text
 
@@ -64,6 +65,8 @@ def run_sweep(
     progress: TextIO | None = sys.stderr,
     case_fn: Callable | None = None,
     chunk_size: int | None = None,
+    max_cases: int | None = None,
+    max_vertex_steps: float = MAX_VERTEX_STEPS,
 ) -> SweepResult:
     """Run a sweep into a folder.
 
@@ -78,6 +81,9 @@ def run_sweep(
         progress: Stream for the progress bar (None: none).
         case_fn: A picklable ``(scenario, analysis_only) -> dict`` to use instead of :func:`run_case`.
         chunk_size: Cases per chunk (default 500 analysis-only, 1 with rollouts); part of the manifest.
+        max_cases: The most cases allowed (default :data:`~yieldgrasp.sweep.spec.MAX_CASES`); a rollout sweep's
+            worst case is also held to the rollout budget (:func:`~yieldgrasp.sweep.spec.check_sweep_budget`).
+        max_vertex_steps: That budget (time steps x rod vertices of one rollout).
 
     Returns:
         The result.
@@ -93,6 +99,7 @@ def run_sweep(
     workers = default_workers() if workers is None else workers
     if workers < 1:
         raise YieldGraspError(f"workers = {workers} is not allowed: it must be >= 1")
+    check_sweep_budget(spec, analysis_only, max_cases, max_vertex_steps)  # before a case is made
     chunks = make_chunks(spec, analysis_only, chunk_size)
     manifest = {
         "sweep": spec.name,

@@ -39,8 +39,17 @@ from typing import Any
 
 import numpy as np
 
-from yieldgrasp.exceptions import ScenarioError
-from yieldgrasp.scenario import FLOATS, SCHEMA, Scenario, load_scenario, with_overrides
+from yieldgrasp.exceptions import RunBudgetError, ScenarioError
+from yieldgrasp.scenario import (
+    FLOATS,
+    MAX_VERTEX_STEPS,
+    SCHEMA,
+    Scenario,
+    check_rollout_budget,
+    estimate_rollout,
+    load_scenario,
+    with_overrides,
+)
 
 DISTRIBUTIONS: dict[str, tuple[str, ...]] = {
     "grid": ("values",),  # or low, high, count
@@ -143,6 +152,11 @@ class SweepSpec:
         return cases
 
     @property
+    def case_count(self) -> int:
+        """How many cases :meth:`cases` makes, counted without making them (grid points times samples)."""
+        return math.prod(len(p.values) for p in self.parameters if p.distribution == "grid") * self.samples
+
+    @property
     def fingerprint(self) -> str:
         """A hash of what decides the cases (sweep text, base scenario text, parameters, samples, seed)."""
         what = "\0".join((self.text, self.scenario.text, repr(self.parameters), str(self.samples), str(self.seed)))
@@ -194,6 +208,10 @@ def _distribution_problems(label: str, dist: str, t: dict) -> list[str]:
     return p
 
 
+#: The most points one grid may have (the whole sweep is bounded by :data:`MAX_CASES`).
+MAX_GRID_POINTS = 1_000_000
+
+
 def _grid_values(label: str, t: dict) -> tuple[tuple, list[str]]:
     if "values" in t:
         v = t["values"]
@@ -206,6 +224,8 @@ def _grid_values(label: str, t: dict) -> tuple[tuple, list[str]]:
     lo, hi, count = t["low"], t["high"], t["count"]
     if not (_is_num(lo) and _is_num(hi)) or not isinstance(count, int) or isinstance(count, bool) or count < 1:
         return (), [f"{label}: low and high must be numbers and count an integer >= 1"]
+    if count > MAX_GRID_POINTS:  # refused before numpy allocates it
+        return (), [f"{label}: count = {count:,} is past the bound of {MAX_GRID_POINTS:,} points of one grid"]
     return tuple(float(x) for x in np.linspace(lo, hi, count)), []
 
 
@@ -282,6 +302,47 @@ def value_problems(par: Parameter, scenario: Scenario) -> list[str]:
         except ScenarioError as exc:
             problems += [f"parameters.{par.key!r} = {value!r}: {p}" for p in exc.problems]
     return problems
+
+
+#: The most cases a sweep runs unless told otherwise (``--max-cases``): analysis-only cases take about 20 us to
+#: 1 ms each, rollouts about a second; the bound keeps a typo (samples = 1e9) from a run without end or memory.
+MAX_CASES = {True: 5_000_000, False: 10_000}
+
+
+def check_sweep_budget(
+    spec: SweepSpec, analysis_only: bool, max_cases: int | None = None, max_vertex_steps: float = MAX_VERTEX_STEPS
+) -> None:
+    """Refuse a sweep that could not finish, before a case is made: too many cases, or a case's rollout too long.
+
+    With rollouts, the worst corner is checked: each swept simulation or plasticity key at the one of its values
+    (:func:`_representatives`) that makes the rollout longest, all at once (:func:`check_rollout_budget`).
+
+    Raises:
+        RunBudgetError: The message names the count or the keys, and the option that allows it.
+    """
+    bound = MAX_CASES[bool(analysis_only)] if max_cases is None else max_cases
+    n = spec.case_count
+    if n > bound:
+        raise RunBudgetError(
+            f"the sweep {spec.name!r} has {n:,} cases ({spec.samples:,} samples x the grids' points), past the bound "
+            f"of {bound:,} for {'analysis-only' if analysis_only else 'rollout'} cases: lower samples or the grids, or "
+            "pass --max-cases to allow it"
+        )
+    if analysis_only:
+        return
+    worst: dict[str, Any] = {}
+    for par in spec.parameters:
+        if par.key.split(".")[0] not in ("simulation", "plasticity"):
+            continue
+        costs = [(estimate_rollout(s.simulation, s.plasticity).vertex_steps, v) for v in _representatives(par)
+                 for s in [with_overrides(spec.scenario, {par.key: v})]]  # fmt: skip
+        worst[par.key] = max(costs, key=lambda c: c[0])[1]
+    corner = with_overrides(spec.scenario, worst) if worst else spec.scenario
+    try:
+        check_rollout_budget(corner.simulation, max_vertex_steps, plasticity=corner.plasticity)
+    except RunBudgetError as exc:
+        where = ", ".join(f"{k} = {v!r}" for k, v in worst.items()) or "the base scenario"
+        raise RunBudgetError(f"the sweep's longest case ({where}): {exc}") from None
 
 
 def _base_scenario(ref: Any, base_dir: Path | None) -> tuple[Scenario | None, list[str]]:
