@@ -78,3 +78,19 @@ def test_a_run_folder_says_what_made_it_and_its_scenario_file_runs_it_again(tmp_
     assert [(c["name"], c["value"]) for c in rerun["rollout"]["checks"]] == [
         (c["name"], c["value"]) for c in report["rollout"]["checks"]
     ]
+
+
+@pytest.mark.slow
+def test_a_rerun_without_out_keeps_the_earlier_run(tmp_path, monkeypatch, capsys):
+    """Issue 24: a rerun needed --force, which destroyed the previous result; it now goes to runs/<name>-2."""
+    monkeypatch.chdir(tmp_path)
+    args = ["run", "paper-elastic", *SHORT, "--no-progress"]
+    first = main(args)
+    first_report = (tmp_path / "runs" / "paper-elastic" / "report.json").read_text()
+    assert main(args) == first
+    out = capsys.readouterr().out
+    assert "runs/paper-elastic/ holds an earlier run, kept: this run goes to runs/paper-elastic-2/" in out
+    assert (tmp_path / "runs" / "paper-elastic" / "report.json").read_text() == first_report  # untouched
+    assert (tmp_path / "runs" / "paper-elastic-2" / "report.json").exists()
+    assert main([*args, "--force"]) == first  # --force still replaces runs/<name> itself
+    assert sorted(p.name for p in (tmp_path / "runs").iterdir()) == ["paper-elastic", "paper-elastic-2"]

@@ -194,10 +194,7 @@ def _cmd_run(args) -> int:
     estimate = check_rollout_budget(scenario.simulation, args.max_vertex_steps, plasticity=scenario.plasticity)
     if args.video:
         _check_videos(args, estimate.simulated_s)
-    if args.out:
-        out_dir = Path(args.out)
-    else:  # the name is a validated slug, so this stays one folder below runs/
-        out_dir = Path("runs") / scenario.name
+    out_dir = Path(args.out) if args.out else _default_run_dir(scenario.name, args.force)
     folder = RunFolder(out_dir, force=args.force)
     try:
         progress = _progress_printer(sys.stderr.isatty() and not args.no_progress)
@@ -227,6 +224,24 @@ def _cmd_run(args) -> int:
     if goal:
         print(f"yieldgrasp: goal not met: {goal} (exit {EXIT_GOAL_NOT_MET})", file=sys.stderr)
     return EXIT_OK if rollout["passed"] and not goal else EXIT_GOAL_NOT_MET
+
+
+def _default_run_dir(name: str, force: bool) -> Path:
+    """``runs/<name>``, or when it holds an earlier run, the first free ``runs/<name>-2``, ``-3``, ...
+
+    An earlier result is kept rather than refused or replaced: ``--force`` replaces ``runs/<name>`` itself, and an
+    explicit ``--out`` is the user's own choice (refused when taken, as before). The name is a validated slug, so
+    this stays one folder below ``runs/``.
+    """
+    first = Path("runs") / name
+    if force or not first.exists():
+        return first
+    k = 2
+    while (Path("runs") / f"{name}-{k}").exists():
+        k += 1
+    chosen = Path("runs") / f"{name}-{k}"
+    print(f"note       {first}/ holds an earlier run, kept: this run goes to {chosen}/ (--force replaces {first}/)")
+    return chosen
 
 
 def _cmd_render(args) -> int:
