@@ -12,6 +12,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "yieldgrasp"
 STAGES = {
     "yieldgrasp.exceptions": 0,
     "yieldgrasp.extras": 0,
+    "yieldgrasp.progress": 0,
     "yieldgrasp._gl": 0,
     "yieldgrasp.paths": 0,
     "yieldgrasp.runfolder": 0,
@@ -57,7 +58,6 @@ STAGES = {
     "yieldgrasp.pipeline": 9,
     "yieldgrasp.sweep.spec": 9,  # sweeps and synthesis run many cases of the pipeline
     "yieldgrasp.sweep.store": 9,
-    "yieldgrasp.sweep.progress": 9,
     "yieldgrasp.sweep.cases": 9,
     "yieldgrasp.sweep.engines": 9,
     "yieldgrasp.sweep.summary": 9,

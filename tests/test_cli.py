@@ -400,16 +400,50 @@ def test_unbounded_rollouts_are_refused_before_starting(tmp_path, capsys, edits,
     assert not (tmp_path / "o").exists()
 
 
-def test_progress_bar_shows_an_eta(capsys, monkeypatch):
+def test_progress_is_a_bar_on_a_terminal_and_lines_elsewhere(monkeypatch):
+    """One mechanism for every long command (issue 24): redrawn in place on a terminal, whole lines every
+    LINE_INTERVAL_S elsewhere (CI, nohup), with the rate and the time left."""
+    import io
+
+    from yieldgrasp import progress
+
+    now = [100.0]
+    monkeypatch.setattr(progress.time, "perf_counter", lambda: now[0])
+    term = io.StringIO()
+    bar = progress.Progress(100, term, "simulating", "%", tty=True)
+    now[0] = 110.0
+    bar.set(25)  # 25 % in 10 s: 30 s left
+    now[0] = 130.0
+    bar.set(100)
+    text = term.getvalue()
+    assert text.startswith("\rsimulating [######") and "25/100 %" in text and "ETA 00:30" in text
+    assert text.endswith("\n") and text.count("\n") == 1  # one line, redrawn, ended at the end
+    log = io.StringIO()
+    lines = progress.Progress(10, log, "sweep", line_interval_s=10.0, tty=False)
+    for _ in range(3):
+        lines.update(1)
+    assert log.getvalue().count("\n") == 1 and "\r" not in log.getvalue()  # rate-limited to one line here
+    assert progress.Progress(5, None).stream is None
+
+
+@pytest.mark.parametrize("command", ["scenario", "solve", "paper", "run", "render", "sweep", "synthesize", "bench"])
+def test_every_command_takes_q_and_v(command):
     from yieldgrasp import cli
 
-    clock = iter([100.0, 110.0, 130.0])
-    monkeypatch.setattr(cli.time, "perf_counter", lambda: next(clock))
-    show = cli._progress_printer(True)
-    show(0.25)
-    show(1.0)
+    sub = next(a for a in cli.build_parser()._actions if a.dest == "command").choices[command]
+    flags = {o for a in sub._actions for o in a.option_strings}
+    assert {"-q", "--quiet", "-v", "--verbose"} <= flags
+
+
+def test_run_prints_progress_lines_when_not_a_terminal(tmp_path, monkeypatch, capsys):
+    """Under CI or nohup stderr is no terminal: the run still says it is alive (-v: a line a second)."""
+    monkeypatch.chdir(tmp_path)
+    args = ["run", "paper-elastic", "--set", "simulation.ramp_s=0.3", "--set", "simulation.hold_s=0.1"]
+    main([*args, "--set", "simulation.max_hold_s=0.1", "--out", "a", "-v"])
     err = capsys.readouterr().err
-    assert "25 %" in err and "ETA    30 s" in err and "holding until static" in err
+    assert "simulating [" in err and "/100 %" in err and "\r" not in err
+    main([*args, "--set", "simulation.max_hold_s=0.1", "--out", "b", "-q"])
+    assert "simulating" not in capsys.readouterr().err
 
 
 def test_unexpected_exception_exits_70_with_one_line_and_a_trace_file(tmp_path, monkeypatch, capsys):

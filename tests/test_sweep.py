@@ -15,11 +15,11 @@ import pytest
 
 from yieldgrasp.cli import main
 from yieldgrasp.exceptions import OutputError, ScenarioError
+from yieldgrasp.progress import Progress
 from yieldgrasp.scenario import load_scenario, with_overrides
 from yieldgrasp.sweep import load_sweep, packaged_sweeps, parse_sweep, run_case, run_sweep
 from yieldgrasp.sweep.cases import Chunk, run_chunk
 from yieldgrasp.sweep.cli import main as sweep_main
-from yieldgrasp.sweep.progress import Progress
 
 GRID = """
 name = "grid"
@@ -342,7 +342,7 @@ def test_results_files_hold_every_row(tmp_path):
 
 def test_progress_line_shows_rate_and_eta():
     buf = io.StringIO()
-    p = Progress(10, 2, buf, "s", min_interval_s=0.0)
+    p = Progress(10, buf, "s", already=2, min_interval_s=0.0, tty=True)
     p.update(3)
     line = buf.getvalue()
     assert "5/10 cases" in line and "cases/s" in line and "ETA" in line

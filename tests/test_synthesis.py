@@ -162,3 +162,20 @@ def test_mjcf_synthesis_scores_poses_by_closing_the_hand(tmp_path):
     assert math.isnan(res.candidates[0][0].q2_rad)
     summary = write_synthesis(res, scn, tmp_path)
     assert load_scenario(summary["files"]["candidate_1"]).hand_config.model == scn.hand_config.model
+
+
+def test_synthesis_counts_its_evaluations_on_the_progress():
+    import io
+
+    from yieldgrasp.progress import Progress
+    from yieldgrasp.scenario import load_scenario
+
+    made = []
+
+    def factory(total, label, unit):
+        made.append(Progress(total, io.StringIO(), label, unit, tty=False, line_interval_s=0.0))
+        return made[-1]
+
+    res = synthesize(load_scenario("paper"), grid=(2, 2, 1), maxiter=0, top=1, rollouts=False, progress=factory)
+    search = next(p for p in made if p.unit == "evaluations")
+    assert search.done == res.evaluations > 0 and "synthesize paper: search" in search.stream.getvalue()

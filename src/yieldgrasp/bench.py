@@ -844,8 +844,11 @@ def _bench_sweep(quick: bool) -> dict:
     return bench_sweep(quick)
 
 
-def run_bench(quick: bool = False) -> dict:
-    """Every benchmark, one process, one run."""
+def run_bench(quick: bool = False, progress=None) -> dict:
+    """Every benchmark, one process, one run.
+
+    ``progress`` (a :class:`~yieldgrasp.progress.Progress` of the sections, or None) counts each section done.
+    """
     t0 = time.perf_counter()
     load_start = os.getloadavg()[0]
     out = {
@@ -857,19 +860,29 @@ def run_bench(quick: bool = False) -> dict:
             "processor": platform.processor() or platform.machine(),
         },
         "quick": quick,
-        "optimizer": bench_optimizer(quick),
-        "scaling": {"contacts": bench_scaling(quick)},
-        "rollout": bench_rollout(quick),
-        "render": bench_render(quick),
-        "main_job": bench_main_job(quick),
-        "sweep": _bench_sweep(quick),
     }
+    for name, section in BENCH_SECTIONS:
+        out[name] = section(quick)
+        if progress is not None:
+            progress.update(1)
+    out["scaling"] = {"contacts": out.pop("scaling_contacts")}
     paper_bare = None if quick else _paper_bare_cpu_per_sim_s()
     out["scaling"]["hands"] = bench_hands(quick, paper_bare)
     out["scaling"]["paper_bare_cpu_s_per_simulated_s"] = paper_bare
     out["load_average_end"] = os.getloadavg()[0]
     out["total_s"] = time.perf_counter() - t0
     return out
+
+
+#: The sections of :func:`run_bench`, in the order they run (the progress counts them).
+BENCH_SECTIONS = (
+    ("optimizer", bench_optimizer),
+    ("scaling_contacts", bench_scaling),
+    ("rollout", bench_rollout),
+    ("render", bench_render),
+    ("main_job", bench_main_job),
+    ("sweep", _bench_sweep),
+)
 
 
 def format_bench(r: dict) -> str:

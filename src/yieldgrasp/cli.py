@@ -48,30 +48,6 @@ EXIT_CODES = {
 MAX_VIDEO_FRAMES = 20_000
 
 
-def _progress_printer(enabled: bool):
-    """A progress bar on stderr with the time elapsed and an estimate of the time left."""
-    if not enabled:
-        return None
-    state = {"last": -1, "t0": time.perf_counter()}
-
-    def show(frac: float) -> None:
-        pct = int(100 * min(max(frac, 0.0), 1.0))
-        if pct != state["last"]:
-            state["last"] = pct
-            bar = "#" * (pct // 4) + "." * (25 - pct // 4)
-            elapsed = time.perf_counter() - state["t0"]
-            if pct >= 100:
-                eta = "holding until static"
-            elif frac > 0.01:
-                eta = f"ETA {elapsed * (1.0 - frac) / frac:5.0f} s"
-            else:
-                eta = "ETA     ? s"
-            sys.stderr.write(f"\rsimulating [{bar}] {pct:3d} %  {elapsed:5.0f} s elapsed, {eta:20s}")
-            sys.stderr.flush()
-
-    return show
-
-
 def _goal_problem(plan) -> str | None:
     """Why a plan misses its goal (a yielding wrench within the limits), or None."""
     a = plan.assessment
@@ -185,6 +161,7 @@ def _videos(run, folder, args, out) -> list[dict]:
 
 def _cmd_run(args) -> int:
     from yieldgrasp.pipeline import render_input, run_case, write_run
+    from yieldgrasp.progress import for_args
     from yieldgrasp.report import RunFolder, checks_table, rollout_findings, text_summary
     from yieldgrasp.scenario import check_rollout_budget, load_scenario_with_sets
 
@@ -197,12 +174,17 @@ def _cmd_run(args) -> int:
     out_dir = Path(args.out) if args.out else _default_run_dir(scenario.name, args.force)
     folder = RunFolder(out_dir, force=args.force)
     try:
-        progress = _progress_printer(sys.stderr.isatty() and not args.no_progress)
+        bar = for_args(args, 100, "simulating", "%")
         artifacts = run_case(
-            scenario, progress=progress, plots="process", on_plan=lambda plan: print(text_summary(plan))
-        )
-        if progress:
-            sys.stderr.write("\n")
+            scenario, progress=lambda frac: bar.set(int(100 * frac)), plots="process",
+            on_plan=lambda plan: print(text_summary(plan), flush=True),
+        )  # fmt: skip
+        bar.close()
+        rollout = artifacts.report["rollout"]
+        print(checks_table(rollout))  # the verdict first: videos take a while to render
+        for line in rollout_findings(artifacts.plan, rollout):
+            print(line)
+        sys.stdout.flush()
         if args.video and artifacts.snapshot_note:
             raise RenderError(artifacts.snapshot_note.removeprefix("no snapshot: "))
         videos = _videos(render_input(artifacts), folder, args, sys.stdout) if args.video else None
@@ -211,10 +193,6 @@ def _cmd_run(args) -> int:
     except BaseException:
         folder.abort()
         raise
-    rollout = artifacts.report["rollout"]
-    print(checks_table(rollout))
-    for line in rollout_findings(artifacts.plan, rollout):
-        print(line)
     if artifacts.snapshot_note:
         print(artifacts.snapshot_note)
     print(
@@ -268,9 +246,12 @@ def _cmd_render(args) -> int:
 
 
 def _cmd_bench(args) -> int:
-    from yieldgrasp.bench import format_bench, run_bench
+    from yieldgrasp.bench import BENCH_SECTIONS, format_bench, run_bench
+    from yieldgrasp.progress import for_args
 
-    result = run_bench(quick=args.quick)
+    bar = for_args(args, len(BENCH_SECTIONS), "bench", "sections")
+    result = run_bench(quick=args.quick, progress=bar)
+    bar.close()
     print(json.dumps(result, indent=2, sort_keys=True) if args.json else format_bench(result))
     return EXIT_OK
 
@@ -318,6 +299,7 @@ class _VersionAction(argparse.Action):
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser."""
+    from yieldgrasp.progress import add_verbosity_options
     from yieldgrasp.scenario import MAX_VERTEX_STEPS, add_set_option
 
     p = argparse.ArgumentParser(
@@ -331,6 +313,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True)
     s = sub.add_parser("scenario", help="list packaged scenarios, or print one's TOML to copy and edit")
     s.add_argument("name", nargs="?")
+    add_verbosity_options(s)
     add_set_option(s)
     s.set_defaults(func=_cmd_scenario)
     s = sub.add_parser(
@@ -339,16 +322,19 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("scenario", nargs="?", default=None, help="packaged name or .toml path (default: paper)")
     add_set_option(s)
     s.add_argument("--json", action="store_true", help="print the JSON report")
+    add_verbosity_options(s)
     s.set_defaults(func=_cmd_solve)
     s = sub.add_parser("paper", help="the paper's Section IV beside ours, with a verdict for each quantity")
     s.add_argument("--json", action="store_true")
+    add_verbosity_options(s)
     s.set_defaults(func=_cmd_paper)
     s = sub.add_parser("run", help="the main job: plan, MuJoCo rollout, checks, report (exit 1 when a check fails)")
     s.add_argument("scenario", nargs="?", default=None, help="packaged name or .toml path (default: paper)")
     s.add_argument("--out", help="run folder (default: runs/<scenario name>)")
     s.add_argument("--force", action="store_true", help="replace an existing run folder that yieldgrasp wrote")
     s.add_argument("--video", action="store_true", help="render mp4 videos from the side and close-up cameras")
-    s.add_argument("--no-progress", action="store_true", help="no progress bar")
+    s.add_argument("--no-progress", action="store_true", help="no progress output (as -q)")
+    add_verbosity_options(s)
     s.add_argument(
         "--max-vertex-steps",
         type=float,
@@ -362,6 +348,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("run_dir")
     s.add_argument("--out", help="output folder (default: RUN_DIR/render)")
     s.add_argument("--force", action="store_true", help="replace an existing output folder that yieldgrasp wrote")
+    add_verbosity_options(s)
     _video_args(s)
     s.set_defaults(func=_cmd_render)
     # The sweep and synthesis layers define their own arguments (imported here, inside main's safety net).
@@ -373,6 +360,7 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("bench", help="benchmarks: optimizer, rollout, rendering, scaling")
     s.add_argument("--json", action="store_true")
     s.add_argument("--quick", action="store_true", help="a short smoke run")
+    add_verbosity_options(s)
     s.set_defaults(func=_cmd_bench)
     return p
 

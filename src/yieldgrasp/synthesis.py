@@ -447,8 +447,11 @@ def _candidate_scenario(scenario: Scenario, c: Candidate, name: str, extra: dict
     return with_overrides(scenario, {**overrides, **(extra or {})}, name=name)
 
 
-def _validate(scenario: Scenario, seen: list[Candidate], top: int, budget: int, rollouts: bool):
-    """Rollouts of the distinct candidates best first, until ``top`` passed or ``budget`` rollouts were spent."""
+def _validate(scenario: Scenario, seen: list[Candidate], top: int, budget: int, rollouts: bool, progress=None):
+    """Rollouts of the distinct candidates best first, until ``top`` passed or ``budget`` rollouts were spent.
+
+    ``progress`` (a :class:`~yieldgrasp.progress.Progress` of ``budget`` rollouts) counts each one.
+    """
     checked: list[tuple[Candidate, bool | None, str]] = []
     n_passed = 0
     explicit = scenario.failure.wrench is not None
@@ -458,12 +461,17 @@ def _validate(scenario: Scenario, seen: list[Candidate], top: int, budget: int, 
         cand = _candidate_scenario(scenario, c, f"{scenario.name}-synthesized")
         passed, verdict = _rollout_verdict(cand) if rollouts else (None, "not simulated")
         checked.append((c, passed, verdict))
+        if progress is not None and rollouts:
+            progress.update(1)
         n_passed += passed is not False
     return checked
 
 
-def _search(scenario: Scenario, objective: str, seed: int, grid, maxiter: int):
-    """The coarse grid and the differential evolution; returns (every candidate seen, the grid)."""
+def _search(scenario: Scenario, objective: str, seed: int, grid, maxiter: int, progress=None):
+    """The coarse grid and the differential evolution; returns (every candidate seen, the grid).
+
+    ``progress`` (a :class:`~yieldgrasp.progress.Progress` of evaluations) counts each one.
+    """
     from scipy.optimize import differential_evolution
 
     family = grasp_family(scenario)
@@ -472,6 +480,8 @@ def _search(scenario: Scenario, objective: str, seed: int, grid, maxiter: int):
     def score(s, p, q):
         c = family.evaluate(scenario, float(s), float(p), float(q), objective)
         seen.append(c)
+        if progress is not None:
+            progress.update(1)
         return c.objective
 
     bounds = family.bounds(scenario)
@@ -504,6 +514,8 @@ def synthesize(
     rollouts: bool = True,
     budget: int = 12,
     min_friction_margin: float | None = None,
+    *,
+    progress=None,
 ) -> SynthesisResult:
     """Choose the grasp for a scenario (station, approach angle, posture or offset); see the module docstring.
 
@@ -519,6 +531,8 @@ def synthesize(
         budget: Most candidate rollouts spent (the baselines not counted).
         min_friction_margin: Friction margin the candidates are planned with at least (default
             :data:`SYNTHESIS_FRICTION_MARGIN`); the scenario's own when it is larger.
+        progress: ``(total, label, unit) -> Progress`` for the search (evaluations) and the validation
+            (rollouts), e.g. :func:`yieldgrasp.progress.for_args` bound to the command's options; None: silent.
 
     Raises:
         YieldGraspError: Unknown objective, a bad margin, or a hand the synthesis cannot place.
@@ -533,13 +547,19 @@ def synthesize(
     family = grasp_family(planning)
     family.overrides(planning, *family.start(planning))  # can this hand be placed at all? (a clear error if not)
     grid = family.grid if grid is None else grid
-    seen, grid_values = _search(planning, objective, seed, grid, family.maxiter if maxiter is None else maxiter)
+    search = _progress(progress, 0, f"synthesize {scenario.name}: search", "evaluations")
+    seen, grid_values = _search(planning, objective, seed, grid, family.maxiter if maxiter is None else maxiter, search)
+    if search is not None:
+        search.close()
     baselines = []
     for scn in (scenario, planning) if planning is not scenario else (scenario,):
         c = family.evaluate(scn, *family.start(scn), objective)
         verdict = _rollout_verdict(scn) if rollouts and c.feasible else (None, "not simulated")
         baselines.append((c, *verdict))
-    checked = _validate(planning, seen, top, budget, rollouts)
+    check = _progress(progress, budget if rollouts else 0, f"synthesize {scenario.name}: validation", "rollouts")
+    checked = _validate(planning, seen, top, budget, rollouts, check)
+    if check is not None:
+        check.close()
     best = next((c for c, passed, _ in checked if passed is not False), None)
     own, own_passed, _ = baselines[-1]  # the scenario's grasp planned as the candidates are
     if own_passed and (best is None or own.objective <= best.objective):
@@ -553,6 +573,11 @@ def synthesize(
         objective, baselines[0][0], best, best_scn, tuple(checked), grid_values, len(seen), tuple(baselines),
         float(np.max(planning.contact_limits.friction_margin)),
     )  # fmt: skip
+
+
+def _progress(factory, total: int, label: str, unit: str):
+    """A progress from ``factory(total, label, unit)``, or None without one."""
+    return None if factory is None else factory(total, label, unit)
 
 
 #: The most validation rollouts one synthesis may spend (a rollout of the plastic paper is about 1.5 s here).
@@ -737,6 +762,7 @@ def write_synthesis(result: SynthesisResult, scenario: Scenario, folder) -> dict
 
 def add_synthesize_parser(subparsers):
     """Add ``yieldgrasp synthesize [SCENARIO] [--set K=V] [--objective ...] [--out DIR]`` to argparse sub-parsers."""
+    from yieldgrasp.progress import add_verbosity_options
     from yieldgrasp.scenario import add_set_option
 
     s = subparsers.add_parser(
@@ -744,6 +770,7 @@ def add_synthesize_parser(subparsers):
     )
     s.add_argument("scenario", nargs="?", default=None, help="packaged name or .toml path (default: paper)")
     add_set_option(s)
+    add_verbosity_options(s)
     s.add_argument("--objective", choices=OBJECTIVES, default="torque")
     s.add_argument("--out", help="output folder (default: synthesis/<scenario name>)")
     s.add_argument("--seed", type=int, default=0)
@@ -763,12 +790,14 @@ def cmd_synthesize(args) -> int:
     """Run ``yieldgrasp synthesize``; exit 1 when no candidate passed its rollout."""
     from pathlib import Path
 
+    from yieldgrasp.progress import for_args
     from yieldgrasp.scenario import load_scenario_with_sets
 
     scn = load_scenario_with_sets(args.scenario, args.set)
     result = synthesize(
         scn, objective=args.objective, seed=args.seed, top=args.top, budget=args.budget,
         min_friction_margin=args.min_friction_margin,
+        progress=lambda total, label, unit: for_args(args, total, label, unit),
     )  # fmt: skip
     summary = write_synthesis(result, scn, Path(args.out) if args.out else Path("synthesis") / scn.name)
     print(f"{scn.name}: objective {result.objective}, {result.evaluations} evaluations, "

@@ -16,6 +16,7 @@ import sys
 from pathlib import Path
 
 from yieldgrasp.exceptions import YieldGraspError
+from yieldgrasp.progress import LINE_INTERVAL_S, add_verbosity_options
 from yieldgrasp.scenario import MAX_VERTEX_STEPS
 from yieldgrasp.sweep.engines import ENGINES
 
@@ -33,7 +34,7 @@ def add_sweep_parser(subparsers) -> argparse.ArgumentParser:
     s.add_argument("--resume", action="store_true", help="finish a sweep in --out, skipping its finished cases")
     s.add_argument("--analysis-only", action="store_true", help="stop after the plan (no MuJoCo rollout)")
     s.add_argument("--address", help="Ray cluster address for --engine ray (default: start Ray locally)")
-    s.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_verbosity_options(s)
     s.add_argument(
         "--max-cases", type=int, default=None,
         help="allow more cases than the bound (5,000,000 analysis-only, 10,000 with rollouts)",
@@ -44,6 +45,22 @@ def add_sweep_parser(subparsers) -> argparse.ArgumentParser:
     )  # fmt: skip
     s.set_defaults(func=cmd_sweep)
     return s
+
+
+class _Lines:
+    """A stream that says it is no terminal, so the progress is written as lines (``-v``)."""
+
+    def __init__(self, stream):
+        self.stream = stream
+
+    def isatty(self) -> bool:
+        return False
+
+    def write(self, text: str) -> int:
+        return self.stream.write(text)
+
+    def flush(self) -> None:
+        self.stream.flush()
 
 
 def _fmt(p: float | None, ci: list[float] | None = None) -> str:
@@ -104,7 +121,8 @@ def cmd_sweep(args) -> int:
         resume=args.resume,
         analysis_only=args.analysis_only,
         address=args.address,
-        progress=None if args.quiet else sys.stderr,
+        progress=None if args.quiet else (_Lines(sys.stderr) if args.verbose else sys.stderr),
+        progress_line_s=1.0 if args.verbose else LINE_INTERVAL_S,
         max_cases=args.max_cases,
         max_vertex_steps=args.max_vertex_steps,
     )

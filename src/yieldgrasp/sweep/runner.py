@@ -11,11 +11,11 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from yieldgrasp.exceptions import YieldGraspError
+from yieldgrasp.progress import LINE_INTERVAL_S, Progress
 from yieldgrasp.provenance import package_versions, provenance
 from yieldgrasp.scenario import MAX_VERTEX_STEPS
 from yieldgrasp.sweep.cases import Chunk
 from yieldgrasp.sweep.engines import ENGINES, default_workers, run_local, run_ray
-from yieldgrasp.sweep.progress import Progress
 from yieldgrasp.sweep.spec import SweepSpec, check_sweep_budget
 from yieldgrasp.sweep.store import SweepStore, atomic_write
 from yieldgrasp.sweep.summary import plot_feasibility, summarize, worst_case_text
@@ -67,6 +67,7 @@ def run_sweep(
     chunk_size: int | None = None,
     max_cases: int | None = None,
     max_vertex_steps: float = MAX_VERTEX_STEPS,
+    progress_line_s: float = LINE_INTERVAL_S,
 ) -> SweepResult:
     """Run a sweep into a folder.
 
@@ -78,12 +79,14 @@ def run_sweep(
         resume: Finish a sweep already in ``out``, running only its unfinished chunks.
         analysis_only: Stop after the plan (exact optimum and beam assessment; batched where it can).
         address: A Ray cluster's address (``ray`` engine).
-        progress: Stream for the progress bar (None: none).
+        progress: Stream for the progress (a bar on a terminal, lines elsewhere; None: none).
         case_fn: A picklable ``(scenario, analysis_only) -> dict`` to use instead of :func:`run_case`.
         chunk_size: Cases per chunk (default 500 analysis-only, 1 with rollouts); part of the manifest.
         max_cases: The most cases allowed (default :data:`~yieldgrasp.sweep.spec.MAX_CASES`); a rollout sweep's
             worst case is also held to the rollout budget (:func:`~yieldgrasp.sweep.spec.check_sweep_budget`).
         max_vertex_steps: That budget (time steps x rod vertices of one rollout).
+        progress_line_s: Seconds between progress lines when ``progress`` is not a terminal
+            (:class:`~yieldgrasp.progress.Progress`).
 
     Returns:
         The result.
@@ -116,7 +119,8 @@ def run_sweep(
     store = SweepStore(out, manifest, spec.text, resume)
     done = store.done_chunks()
     todo = [c for c in chunks if c.index not in done]
-    bar = Progress(manifest["cases"], manifest["cases"] - sum(len(c.cases) for c in todo), progress, spec.name)
+    already = manifest["cases"] - sum(len(c.cases) for c in todo)
+    bar = Progress(manifest["cases"], progress, spec.name, already=already, line_interval_s=progress_line_s)
     if todo:
         stream = run_local(todo, workers, case_fn) if engine == "local" else run_ray(todo, workers, case_fn, address)
         for index, rows in stream:
