@@ -467,3 +467,60 @@ def test_synthesis_refuses_a_bad_seed_and_a_budget_without_bound(capsys):
     assert "past the bound of 200" in capsys.readouterr().err
     assert main(["synthesize", "paper", "--top", "5", "--budget", "2"]) == 2
     assert "cannot come from budget = 2" in capsys.readouterr().err
+
+
+# --- sampling designs and sensitivity (issue 25) -----------------------------------------------------
+
+
+def _dists(sampling, samples=64):
+    return parse_sweep(
+        f'scenario = "paper"\nsamples = {samples}\nseed = 7\nsampling = "{sampling}"\n'
+        '[parameters."contacts.friction_coefficient"]\ndistribution = "uniform"\nlow = 0.6\nhigh = 1.2\n'
+        '[parameters."beam.youngs_modulus_pa"]\ndistribution = "normal"\nmean = 1.1e9\nstd = 1e8\n'
+    )
+
+
+def test_latin_hypercube_puts_one_case_in_every_stratum_and_sobol_is_balanced():
+    from scipy.stats import norm
+
+    for sampling in ("lhs", "sobol"):
+        spec = _dists(sampling)
+        cases = spec.cases()
+        assert cases == spec.cases()  # the same cases every time
+        mu = np.array([dict(c.overrides)["contacts.friction_coefficient"] for c in cases])
+        e = np.array([dict(c.overrides)["beam.youngs_modulus_pa"] for c in cases])
+        strata_mu = np.floor((mu - 0.6) / 0.6 * 64).astype(int)
+        strata_e = np.floor(norm.cdf(e, 1.1e9, 1e8) * 64).astype(int)
+        assert sorted(strata_mu) == list(range(64)) and sorted(strata_e) == list(range(64))  # both: 64 = 2^6
+    iid = np.array([dict(c.overrides)["contacts.friction_coefficient"] for c in _dists("iid").cases()])
+    assert len(set(np.floor((iid - 0.6) / 0.6 * 64).astype(int))) < 64  # independent draws leave strata empty
+    with pytest.raises(ScenarioError, match="sampling = 'halton' is not allowed; allowed: iid, lhs, sobol"):
+        _dists("halton")
+
+
+def test_first_order_index_against_closed_forms():
+    from yieldgrasp.sweep.summary import first_order_index
+
+    rng = np.random.default_rng(0)
+    x1, x2 = rng.uniform(size=20000), rng.uniform(size=20000)
+    step = (x1 > 0.5).astype(float)  # Y decided by X1 alone: S1 = 1, S2 = 0
+    # The bins' edge is the sample median, about 1 / sqrt(n) from 0.5: that share of cases is misbinned, so the
+    # estimate sits about 4 / (2 sqrt(n)) = 0.014 below 1 at n = 20,000.
+    assert first_order_index(x1, step, bins=2) == pytest.approx(1.0, abs=0.03)
+    assert first_order_index(x2, step) == pytest.approx(0.0, abs=0.01)
+    both = (x1 + x2 > 1).astype(float)  # E[Y | X1] = X1: S1 = Var(U) / Var(Y) = (1/12) / (1/4) = 1/3
+    assert first_order_index(x1, both, bins=40) == pytest.approx(1 / 3, abs=0.01)
+    grid = rng.integers(0, 3, size=3000).astype(float)
+    assert first_order_index(grid, (grid == 2).astype(float), discrete=True) == pytest.approx(1.0, abs=1e-9)
+    assert first_order_index(x1, np.ones_like(x1)) is None  # a verdict that never changes explains nothing
+
+
+def test_the_summary_carries_sensitivity_and_the_sweep_draws_its_plot(tmp_path):
+    res = run_sweep(_dists("lhs"), tmp_path / "o", workers=1, analysis_only=True, progress=None)
+    sens = res.summary["sensitivity"]
+    assert set(sens) == {"contacts.friction_coefficient", "beam.youngs_modulus_pa"}
+    assert res.summary["sampling"] == "lhs" and "correlation ratio" in res.summary["sensitivity_method"]
+    held = sens["contacts.friction_coefficient"]["holds"]
+    assert held is None or held > sens["beam.youngs_modulus_pa"]["holds"]  # friction decides feasibility here
+    if any(v is not None for per in sens.values() for v in per.values()):
+        assert res.files["sensitivity"].stat().st_size > 5000

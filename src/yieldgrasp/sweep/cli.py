@@ -90,6 +90,12 @@ def _print_summary(result, out: Path) -> None:
                 f"    {where:<32} {b['cases']:6d} cases  {holds[2:-1]} {_fmt(b['p_holds'], b['p_holds_ci95'])}  "
                 f"yields {_fmt(b['p_yields'], b['p_yields_ci95'])}"
             )
+    defined = {k: v for k, v in s["sensitivity"].items() if any(x is not None for x in v.values())}
+    if defined:
+        print(f"  sensitivity (first-order index; summary.json sensitivity_method), sampling {s['sampling']}:")
+        for key, per in defined.items():
+            text = "  ".join(f"{verdict} {'n/a' if v is None else f'{v:.2f}'}" for verdict, v in per.items())
+            print(f"    {key:<40} {text}")
     for kind, e in s["errors"].items():
         print(f"  error {kind}: {e['cases']} cases, first case {e['first_case']}: {e['message']}")
     if s["worst_case"] is not None:

@@ -18,7 +18,7 @@ from yieldgrasp.sweep.cases import Chunk
 from yieldgrasp.sweep.engines import ENGINES, default_workers, run_local, run_ray
 from yieldgrasp.sweep.spec import SweepSpec, check_sweep_budget
 from yieldgrasp.sweep.store import SweepStore, atomic_write
-from yieldgrasp.sweep.summary import plot_feasibility, summarize, worst_case_text
+from yieldgrasp.sweep.summary import plot_feasibility, plot_sensitivity, summarize, worst_case_text
 
 ANALYSIS_CHUNK = 500  # analysis-only cases per chunk: large enough for solve_batch, small enough to resume
 ROLLOUT_CHUNK = 1  # a rollout takes seconds: one case per chunk, so every finished case is kept
@@ -138,6 +138,9 @@ def _finish(spec: SweepSpec, store: SweepStore, ran: int, wall_s: float) -> Swee
     path = plot_feasibility(rows, spec, store.folder / "feasibility.png")
     if path is not None:
         files["map"] = path
+    path = plot_sensitivity(summary, store.folder / "sensitivity.png")
+    if path is not None:
+        files["sensitivity"] = path
     text = worst_case_text(rows, spec)
     if text is not None:
         files["worst_case"] = store.folder / "worst-case.toml"

@@ -7,6 +7,7 @@ A sweep file is TOML::
     scenario = "paper"            # a packaged scenario or a path (relative to the sweep file)
     samples = 200                 # draws per grid point, when a parameter has a distribution
     seed = 2016
+    sampling = "lhs"              # iid (default), lhs or sobol: how the distributions are drawn
     map = ["contacts.friction_coefficient", "contacts.stiffness"]   # feasibility-map axes (optional)
 
     [parameters."contacts.friction_coefficient"]
@@ -57,7 +58,9 @@ DISTRIBUTIONS: dict[str, tuple[str, ...]] = {
     "normal": ("mean", "std"),
     "lognormal": ("median", "sigma"),  # ln X ~ N(ln median, sigma^2)
 }
-TOP_KEYS = ("name", "description", "scenario", "samples", "seed", "map", "parameters")
+TOP_KEYS = ("name", "description", "scenario", "samples", "seed", "sampling", "map", "parameters")
+#: The sampling designs of a sweep's distributions (:attr:`SweepSpec.sampling`).
+SAMPLINGS = ("iid", "lhs", "sobol")
 PARAM_KEYS = ("distribution", "values", "low", "high", "count", "mean", "std", "median", "sigma", "relative")
 
 
@@ -80,6 +83,21 @@ class Parameter:
     args: tuple[tuple[str, float], ...]
     relative: bool
     base_value: float | None
+
+    def from_unit(self, u: np.ndarray) -> np.ndarray:
+        """Values at probabilities ``u`` in (0, 1) (the inverse CDF, before ``relative`` scaling), shape of ``u``.
+
+        What a Latin-hypercube or Sobol design's points become: uniform ``low + (high - low) u``, normal
+        ``mean + std Phi^-1(u)``, log-normal ``median exp(sigma Phi^-1(u))``.
+        """
+        from scipy.special import ndtri  # the standard normal's inverse CDF
+
+        a = dict(self.args)
+        if self.distribution == "uniform":
+            return a["low"] + (a["high"] - a["low"]) * u
+        if self.distribution == "normal":
+            return a["mean"] + a["std"] * ndtri(u)
+        return a["median"] * np.exp(a["sigma"] * ndtri(u))
 
     def draw(self, rng: np.random.Generator, n: int) -> np.ndarray:
         """Draw n values (before ``relative`` scaling), shape (n,)."""
@@ -120,6 +138,9 @@ class SweepSpec:
         parameters: The swept keys, in file order.
         samples: Draws per grid point (1 when no parameter has a distribution).
         seed: Seed of the draws.
+        sampling: How the distributions are drawn: ``iid`` (independent draws), ``lhs`` (a Latin hypercube over
+            all cases: every parameter's range covered in ``n`` equal-probability strata) or ``sobol`` (a scrambled
+            Sobol sequence; ``n`` a power of two keeps its balance); scipy.stats.qmc, seeded by ``seed``.
         map_keys: The two keys of the feasibility map.
         text: The TOML text.
     """
@@ -133,6 +154,7 @@ class SweepSpec:
     seed: int
     map_keys: tuple[str, ...]
     text: str
+    sampling: str = "iid"
 
     def cases(self) -> list[Case]:
         """Every case, in order (the same list every time)."""
@@ -140,8 +162,7 @@ class SweepSpec:
         dists = [p for p in self.parameters if p.distribution != "grid"]
         points = list(itertools.product(*(p.values for p in grids)))
         n = len(points) * self.samples
-        rng = np.random.default_rng(self.seed)
-        draws = {p.key: p.draw(rng, n) for p in dists}
+        draws = self._draws(dists, n)
         cases = []
         for i in range(n):
             point = dict(zip((p.key for p in grids), points[i // self.samples], strict=True))
@@ -151,6 +172,21 @@ class SweepSpec:
             cases.append(Case(i, ordered))
         return cases
 
+    def _draws(self, dists: list[Parameter], n: int) -> dict[str, np.ndarray]:
+        """Every distributed parameter's ``n`` values, by :attr:`sampling`."""
+        if self.sampling == "iid" or not dists:
+            rng = np.random.default_rng(self.seed)
+            return {p.key: p.draw(rng, n) for p in dists}
+        from scipy.stats import qmc
+
+        d = len(dists)
+        if self.sampling == "lhs":
+            u = qmc.LatinHypercube(d=d, seed=self.seed).random(n)
+        else:
+            u = qmc.Sobol(d=d, scramble=True, seed=self.seed).random(n)
+        u = np.clip(u, 1e-12, 1 - 1e-12)  # a normal's inverse CDF is infinite at 0 and 1
+        return {p.key: p.from_unit(u[:, j]) for j, p in enumerate(dists)}
+
     @property
     def case_count(self) -> int:
         """How many cases :meth:`cases` makes, counted without making them (grid points times samples)."""
@@ -159,7 +195,9 @@ class SweepSpec:
     @property
     def fingerprint(self) -> str:
         """A hash of what decides the cases (sweep text, base scenario text, parameters, samples, seed)."""
-        what = "\0".join((self.text, self.scenario.text, repr(self.parameters), str(self.samples), str(self.seed)))
+        what = "\0".join(
+            (self.text, self.scenario.text, repr(self.parameters), str(self.samples), str(self.seed), self.sampling)
+        )
         return hashlib.sha256(what.encode()).hexdigest()[:16]
 
 
@@ -366,6 +404,8 @@ def _top_problems(data: dict) -> list[str]:
         v = data.get(k, 1 if k == "samples" else 0)
         if not isinstance(v, int) or isinstance(v, bool) or v < (1 if k == "samples" else 0):
             p.append(f"{k} = {v!r} must be an integer >= {1 if k == 'samples' else 0}")
+    if data.get("sampling", "iid") not in SAMPLINGS:
+        p.append(f"sampling = {data['sampling']!r} is not allowed; allowed: {', '.join(SAMPLINGS)}")
     if "scenario" not in data:
         p.append("missing key scenario (a packaged scenario name or a path)")
     if not isinstance(data.get("parameters", None), dict) or not data["parameters"]:
@@ -416,6 +456,7 @@ def parse_sweep(text: str, source: str = "<string>", base_dir: Path | None = Non
         seed=data.get("seed", 0),
         map_keys=tuple(map_keys),
         text=text,
+        sampling=data.get("sampling", "iid"),
     )
 
 

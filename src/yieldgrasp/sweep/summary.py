@@ -93,6 +93,92 @@ def _probabilities(rows: list[dict[str, Any]]) -> dict[str, Any]:
     return out
 
 
+#: How :func:`first_order_index` estimates, said in every summary.
+SENSITIVITY_METHOD = (
+    "first-order Sobol index of each verdict to each parameter, S_i = Var(E[Y | X_i]) / Var(Y), estimated from the "
+    "sweep's own cases as the bias-adjusted correlation ratio over equal-count bins of X_i (each grid value a bin), "
+    "1 - (1 - eta^2) (n - 1) / (n - B), clipped to [0, 1]; a given-data estimator: no extra cases, independent inputs"
+)
+
+
+def first_order_index(x: np.ndarray, y: np.ndarray, bins: int = BINS, discrete: bool = False) -> float | None:
+    """The share of a verdict's variance explained by one parameter (:data:`SENSITIVITY_METHOD`).
+
+    Args:
+        x: The parameter's value per case, shape (n,).
+        y: The verdict per case (0 or 1, or any number), shape (n,).
+        bins: Equal-count bins of a continuous ``x``.
+        discrete: ``x`` takes few values (a grid): condition on each value.
+
+    Returns:
+        S in [0, 1], or None when it is not defined (Y constant, or fewer cases than two per bin).
+    """
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    n = y.size
+    var = float(np.var(y))
+    if n < 2 or var == 0.0:
+        return None
+    if discrete:
+        labels = np.unique(x, return_inverse=True)[1]
+    else:
+        edges = np.quantile(x, np.linspace(0, 1, bins + 1)[1:-1])
+        labels = np.searchsorted(edges, x, side="right")
+    groups = np.unique(labels)
+    b = groups.size
+    if b < 2 or n < 2 * b:
+        return None
+    means = np.array([y[labels == g].mean() for g in groups])
+    counts = np.array([np.count_nonzero(labels == g) for g in groups])
+    eta2 = float(np.sum(counts * (means - y.mean()) ** 2) / n / var)
+    adjusted = 1.0 - (1.0 - eta2) * (n - 1) / (n - b)
+    return float(min(max(adjusted, 0.0), 1.0))
+
+
+def sensitivity(rows: list[dict[str, Any]], spec: SweepSpec) -> dict[str, dict[str, float | None]]:
+    """Per parameter, the first-order index of ``holds``, ``yields`` and both (:func:`first_order_index`)."""
+    ok = [r for r in rows if r["status"] == "ok"]
+    verdicts = {
+        "holds": np.array([bool(r["holds"]) for r in ok], dtype=float),
+        "yields": np.array([bool(r["yields"]) for r in ok], dtype=float),
+        "holds_and_yields": np.array([bool(r["holds"]) and bool(r["yields"]) for r in ok], dtype=float),
+    }
+    out = {}
+    for p in spec.parameters:
+        try:
+            x = np.array([float(r[p.key]) for r in ok])
+        except (TypeError, ValueError):  # a grid of strings: its values are the bins
+            x = np.unique([str(r[p.key]) for r in ok], return_inverse=True)[1].astype(float)
+        discrete = p.distribution == "grid"
+        out[p.key] = {k: first_order_index(x, y, discrete=discrete) for k, y in verdicts.items()}
+    return out
+
+
+def plot_sensitivity(summary: dict[str, Any], path: Path) -> Path | None:
+    """A bar chart of the first-order indices per parameter and verdict; None when none is defined."""
+    sens = summary["sensitivity"]
+    if not any(v is not None for per in sens.values() for v in per.values()):
+        return None
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    keys = list(sens)
+    fig, ax = plt.subplots(figsize=(8.5, 1.4 + 0.5 * len(keys)))
+    for j, (verdict, colour) in enumerate((("holds", "#2a7"), ("yields", "#37c"), ("holds_and_yields", "#c63"))):
+        values = [sens[k][verdict] or 0.0 for k in keys]
+        ax.barh(np.arange(len(keys)) + (j - 1) * 0.27, values, height=0.27, color=colour, label=verdict)
+    ax.set_yticks(np.arange(len(keys)), keys)
+    ax.set_xlim(0, 1)
+    ax.set_xlabel("first-order index S_i (share of the verdict's variance)")
+    ax.set_title(f"{summary['sweep']}: sensitivity of each verdict ({summary['finished']} cases)")
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))  # beside the bars, never over them
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
 def summarize(rows: list[dict[str, Any]], spec: SweepSpec, analysis_only: bool = False) -> dict[str, Any]:
     """Probabilities with their intervals overall and per parameter (bins), errors by type, and the worst case.
 
@@ -115,6 +201,9 @@ def summarize(rows: list[dict[str, Any]], spec: SweepSpec, analysis_only: bool =
         "interval": "95 % Wilson score interval of each probability (p_..._ci95)",
         **_probabilities(ok),
         "per_parameter": {p.key: _bins(spec, p.key, ok) for p in spec.parameters},
+        "sampling": spec.sampling,
+        "sensitivity": sensitivity(rows, spec),
+        "sensitivity_method": SENSITIVITY_METHOD,
         "worst_case": None if worst is None else {k: worst[k] for k in worst if k not in ("error", "error_type")},
     }
 
