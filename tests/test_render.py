@@ -95,7 +95,15 @@ def test_unknown_camera(run):
 
 @pytest.mark.slow
 def test_plots_carry_the_time_series(saved_run, tmp_path):
-    from yieldgrasp.plots import forces_figure, friction_figure, motion_figure, plot_input, save_plots, stress_figure
+    from yieldgrasp.plots import (
+        forces_figure,
+        friction_figure,
+        motion_figure,
+        passive_figure,
+        plot_input,
+        save_plots,
+        stress_figure,
+    )
 
     plan, res, _, _ = saved_run
     ts, meta = res.timeseries, plot_input(plan)
@@ -109,8 +117,13 @@ def test_plots_carry_the_time_series(saved_run, tmp_path):
     mf = motion_figure(ts, meta)
     assert np.allclose(mf.axes[0].lines[0].get_ydata(), ts["tip_deflection_m"])
     assert np.allclose(stress_figure(ts, meta).axes[0].lines[0].get_ydata(), ts["root_stress_ratio"])
+    pf = passive_figure(ts, meta)  # issue 24: the check that fails the paper's run has its own plot
+    assert np.allclose(pf.axes[0].lines[-2].get_ydata(), ts["passive_coordinate_n"][:, 0])
+    assert pf.axes[0].lines[0].get_ydata()[0] == pytest.approx(meta.predicted_passive_n[0])
+    assert "unload" not in pf.axes[0].get_xlabel() or np.any(ts["phase"] == 3)  # only the phases the run had
+    assert meta.passive_limit_n == pytest.approx(0.05 * meta.max_force_n)
     paths = save_plots(ts, meta, tmp_path)
-    assert len(paths) == 4 and all(p.stat().st_size > 10_000 for p in paths)
+    assert len(paths) == 5 and all(p.stat().st_size > 10_000 for p in paths)
 
 
 def test_missing_gl_is_a_named_error(monkeypatch):
@@ -335,7 +348,7 @@ def test_plots_drawn_in_a_second_process_are_the_same_figures(paper_plan, monkey
     scn = with_sim(paper_plan.scenario, hold_s=0.2, max_hold_s=0.2)
     art = pipeline.run_case(scn, plots="process", snapshot=False)
     here = plot_pngs(art.result.timeseries, plot_input(art.plan))
-    assert dict(art.plots) == here and len(here) == 4
+    assert dict(art.plots) == here and len(here) == 5
 
     class Failing:
         def result(self):

@@ -1,4 +1,4 @@
-"""Plots of a rollout (matplotlib, Agg): forces, friction, deflection and twist, root stress.
+"""Plots of a rollout (matplotlib, Agg): forces, friction, deflection and twist, root stress, passive force.
 
 Each ``*_figure`` function reads a :class:`~yieldgrasp.timeseries.Timeseries` (or a mapping with its keys) and a
 :class:`PlotInput` (the plan's limits and names, from :func:`plot_input`) and returns the figure, whose lines carry exactly the time series they show (the tests
@@ -13,7 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from yieldgrasp.phases import CLOSE, RAMP
+from yieldgrasp.checks import PASSIVE_LIMIT_FRACTION
+from yieldgrasp.phases import CLOSE, HOLD, PHASE_NAMES, RAMP, REST, UNLOAD
 from yieldgrasp.timeseries import timeseries_from_mapping
 
 
@@ -31,17 +32,64 @@ def _pyplot():
     return plt
 
 
+#: Each phase's shade and its name in the axis label (white: no shade).
+PHASE_SHADES = (
+    (CLOSE, "0.88", "grey"),
+    (RAMP, "0.95", "light grey"),
+    (HOLD, None, "white"),
+    (UNLOAD, "#dde8f6", "blue"),
+    (REST, "#e3f1e0", "green"),
+)
+
+
 def _phases(ax, ts):
-    """Shade the close and ramp phases from the phase the rollout recorded (``Timeseries.phase``)."""
+    """Shade every phase the rollout recorded (``Timeseries.phase``), and name the shades in the x label."""
     t = ts["time_s"]
     phase = ts["phase"] if "phase" in ts else timeseries_from_mapping(ts).phase
-    for code, colour in ((CLOSE, "0.9"), (RAMP, "0.95")):
+    named = []
+    for code, colour, word in PHASE_SHADES:
         sel = np.flatnonzero(phase == code)
-        if sel.size:
+        if not sel.size:
+            continue
+        named.append(f"{word}: {PHASE_NAMES[code]}")
+        if colour is not None:
             end = t[min(sel[-1] + 1, t.size - 1)]
             ax.axvspan(t[sel[0]], end, color=colour, lw=0)
     ax.set_xlim(t[0], t[-1])
-    ax.set_xlabel("time (s)  [grey: close, light: ramp, white: hold]")
+    ax.set_xlabel(f"time (s)  [{', '.join(named)}]")
+
+
+def passive_figure(ts, meta: PlotInput):
+    """The passive internal force the joints cannot set, against the plan's prediction and the check's band."""
+    plt = _pyplot()
+    xi = np.asarray(ts["passive_coordinate_n"])
+    t = ts["time_s"]
+    p = xi.shape[1] if xi.ndim == 2 else 0
+    fig, axes = plt.subplots(max(p, 1), 1, figsize=(8, 2.6 * max(p, 1)), sharex=True, squeeze=False)
+    for i, ax in enumerate(axes[:, 0]):
+        _phases(ax, ts)
+        if p == 0:
+            ax.text(0.5, 0.5, "no passive internal force: every internal force is set by the joints", ha="center",
+                    va="center", transform=ax.transAxes)  # fmt: skip
+            continue
+        pred, band = meta.predicted_passive_n[i], meta.passive_limit_n
+        ax.axhspan(pred - band, pred + band, color="C1", alpha=0.18, lw=0, label=f"check band: predicted +- {band:g} N")
+        ax.axhline(pred, color="C1", ls="--", label="predicted (eq. 10) at full load")
+        ax.plot(t, xi[:, i], color="C0", label="simulated xi")
+        end = int(np.flatnonzero(ts["phase"] == HOLD)[-1]) if np.any(ts["phase"] == HOLD) else t.size - 1
+        ok = abs(xi[end, i] - pred) <= band
+        ax.plot(
+            t[end],
+            xi[end, i],
+            "o",
+            color="C2" if ok else "C3",
+            label=f"judged (end of hold): {'pass' if ok else 'FAIL'}",
+        )
+        ax.set_ylabel(f"xi_{i + 1} (N)")
+    axes[0, 0].legend(loc="best", fontsize=7)
+    axes[0, 0].set_title("Passive internal force xi = P^T (f - f_planned): simulated against the plan")
+    fig.tight_layout()
+    return fig
 
 
 def forces_figure(ts, meta: PlotInput):
@@ -121,6 +169,7 @@ FIGURES = {
     "plot_friction.png": friction_figure,
     "plot_motion.png": motion_figure,
     "plot_stress.png": stress_figure,
+    "plot_passive.png": passive_figure,
 }
 
 
@@ -137,6 +186,8 @@ class PlotInput:
         max_twist_rad: Twist limit Theta (rad).
         criterion: Equivalent-stress criterion (``tresca`` or ``von_mises``).
         safety_factor: Root stress ratio at which the beam is taken to yield.
+        predicted_passive_n: The plan's predicted passive coordinate at full load, shape (p,) (N).
+        passive_limit_n: The passive_coordinate check's band half-width (N).
     """
 
     names: tuple[str, ...]
@@ -147,6 +198,8 @@ class PlotInput:
     max_twist_rad: float
     criterion: str
     safety_factor: float
+    predicted_passive_n: tuple[float, ...] = ()
+    passive_limit_n: float = 0.0
 
 
 def plot_input(plan) -> PlotInput:
@@ -162,6 +215,8 @@ def plot_input(plan) -> PlotInput:
         max_twist_rad=float(scn.limits.max_twist_rad),
         criterion=scn.failure.criterion,
         safety_factor=float(scn.failure.safety_factor),
+        predicted_passive_n=tuple(float(x) for x in plan.prediction.task_passive_n) if plan.prediction else (),
+        passive_limit_n=PASSIVE_LIMIT_FRACTION * float(np.min(cl.max_force_n)),
     )
 
 
