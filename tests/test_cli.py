@@ -554,8 +554,9 @@ def test_report_formats_non_finite_values(run_dir, paper_plan):
     ro["simulated_s"], ro["ramp_max_slip_speed_m_s"] = "inf", "nan"
     ro["force_split"]["passive_relative"] = "inf"
     md = markdown_report(paper_plan, report, ro, [])
-    assert f"| {ro['checks'][0]['name']} | inf | nan |" in md and "inf s simulated" in md
-    assert re.search(r"^contact_maintained\s+inf\s+nan ", checks_table(ro), flags=re.M)
+    assert f"| {ro['checks'][0]['name']} | inf | ≥ | nan |" in md and "inf s simulated" in md  # a minimum
+    assert re.search(r"^contact_maintained\s+inf >=\s+nan ", checks_table(ro), flags=re.M)
+    assert re.search(r"^slip_distance\s+\S+ <=\s+0.0002 ", checks_table(ro), flags=re.M)  # a maximum
 
 
 def test_an_ignored_sighup_stays_ignored():

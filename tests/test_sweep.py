@@ -17,7 +17,7 @@ from yieldgrasp.cli import main
 from yieldgrasp.exceptions import OutputError, ScenarioError
 from yieldgrasp.progress import Progress
 from yieldgrasp.scenario import load_scenario, with_overrides
-from yieldgrasp.sweep import load_sweep, packaged_sweeps, parse_sweep, run_case, run_sweep
+from yieldgrasp.sweep import load_sweep, packaged_sweeps, parse_sweep, run_sweep, sweep_case
 from yieldgrasp.sweep.cases import Chunk, run_chunk
 from yieldgrasp.sweep.cli import main as sweep_main
 
@@ -184,7 +184,7 @@ def test_batched_rows_agree_with_the_per_case_exact_solve():
     cases = [(c.index, c.overrides) for c in spec.cases()]
     rows = run_chunk(Chunk(0, spec.scenario.text, spec.scenario.source, tuple(cases), True))
     for (index, overrides), row in zip(cases, rows, strict=True):
-        single = run_case(with_overrides(spec.scenario, dict(overrides)), True)
+        single = sweep_case(with_overrides(spec.scenario, dict(overrides)), True)
         for key, v in single.items():
             if isinstance(v, float):
                 # Clarabel stops at ~1e-8 relative; the Newton path is exact to 1e-9: agree to 1e-6 N.
@@ -194,7 +194,7 @@ def test_batched_rows_agree_with_the_per_case_exact_solve():
 
 
 def test_analysis_row_matches_make_plan(paper, paper_plan):
-    row = run_case(paper, analysis_only=True)
+    row = sweep_case(paper, analysis_only=True)
     assert row["plan_force_norm_n"] == pytest.approx(paper_plan.forces.norm, rel=1e-12)
     assert row["plan_max_joint_torque_n_m"] == pytest.approx(np.abs(paper_plan.torques_n_m).max(), rel=1e-12)
     assert row["beam_safety_ratio"] == pytest.approx(paper_plan.assessment.safety_ratio, rel=1e-12)
@@ -202,7 +202,7 @@ def test_analysis_row_matches_make_plan(paper, paper_plan):
 
 
 def test_infeasible_case_does_not_hold(paper):
-    row = run_case(with_overrides(paper, {"contacts.friction_coefficient": 0.3}), analysis_only=True)
+    row = sweep_case(with_overrides(paper, {"contacts.friction_coefficient": 0.3}), analysis_only=True)
     assert row["plan_feasible"] is False and row["holds"] is False and math.isnan(row["plan_force_norm_n"])
 
 
@@ -231,7 +231,7 @@ def _raise_on(bad, scenario, analysis_only):
         raise ValueError(f"refusing mu = {mu}")
     if round(mu, 6) == 1.2 and scenario.failure.wrench[5] == 1.0:
         return {}["a bug"]  # not one of ours: recorded all the same, with where it happened
-    return run_case(scenario, analysis_only)
+    return sweep_case(scenario, analysis_only)
 
 
 @pytest.mark.slow  # process pools or a search: a few seconds
@@ -272,7 +272,7 @@ def _logged_case(log_dir, interrupt_at, scenario, analysis_only):
 
 
 def _analysis_case(scenario, analysis_only):
-    return run_case(scenario, True)  # the resume test runs in rollout mode (one case per chunk), without MuJoCo
+    return sweep_case(scenario, True)  # the resume test runs in rollout mode (one case per chunk), without MuJoCo
 
 
 def _calls(log_dir):

@@ -8,7 +8,7 @@ from _support import mujoco_baseline
 
 from yieldgrasp.exceptions import GeometryError, YieldGraspError
 from yieldgrasp.scenario import with_overrides
-from yieldgrasp.sweep import run_case
+from yieldgrasp.sweep import sweep_case
 from yieldgrasp.synthesis import evaluate, synthesize, wrapped_finger, write_synthesis
 
 
@@ -42,7 +42,7 @@ def test_impossible_wraps_are_geometry_errors(paper):
 
 def test_scores_agree_with_the_sweep_case(paper):
     c = evaluate(paper, 0.4, 0.0, math.pi / 2, "torque")
-    row = run_case(paper, analysis_only=True)
+    row = sweep_case(paper, analysis_only=True)
     assert c.feasible and c.objective == pytest.approx(row["plan_max_joint_torque_n_m"], rel=1e-9)
     assert evaluate(paper, 0.4, 0.0, math.pi / 2, "force").objective == pytest.approx(
         row["plan_force_norm_n"], rel=1e-9

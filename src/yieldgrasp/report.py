@@ -171,6 +171,7 @@ def rollout_report(result) -> dict:
             "root_safety_ratio": result.root_safety_ratio,
             "root_moment_n_m": float(ts["root_moment_n_m"][e]),
             "load_mode": result.load_mode,
+            "contact_names": list(ts.contact_names) or [f"c{i + 1}" for i in range(ts.contact_force_n.shape[1])],
             "final_contact_forces": ts["contact_force_n"][e],
             "final_predicted_forces": ts["predicted_force_n"][e],
             "final_planned_forces": ts["planned_force_n"][e],
@@ -413,10 +414,11 @@ def text_summary(plan: Plan) -> str:
 
 def checks_table(rollout: dict) -> str:
     """The rollout checks as a text table; ``limit`` is the threshold applied (tolerance included)."""
-    lines = [f"{'check':20s} {'value':>12s} {'limit':>12s} {'unit':14s} result"]
+    lines = [f"{'check':20s} {'value':>12s}    {'limit':>12s} {'unit':14s} result"]
     for c in rollout["checks"]:
+        rel = ">=" if c.get("sense") == "min" else "<="  # what passing means: value <= limit, or >= for a minimum
         lines.append(
-            f"{c['name']:20s} {_num(c['value'], '12.5g')} {_num(c['limit'], '12.5g')} {c['unit']:14s} "
+            f"{c['name']:20s} {_num(c['value'], '12.5g')} {rel} {_num(c['limit'], '12.5g')} {c['unit']:14s} "
             f"{'pass' if c['passed'] else 'FAIL'}"
         )
     lines.append(
@@ -433,7 +435,9 @@ def checks_table(rollout: dict) -> str:
             strict=True,
         )
     ):
-        lines.append(f"{'c' + str(i + 1):10s} {_fmt_vec(a):>26s} {_fmt_vec(b):>26s} {_fmt_vec(c):>26s}")
+        # The contact's one name, as the checks and the plots call it (an MJCF hand's pad names).
+        name = rollout["contact_names"][i] if "contact_names" in rollout else f"c{i + 1}"
+        lines.append(f"{name:10s} {_fmt_vec(a):>26s} {_fmt_vec(b):>26s} {_fmt_vec(c):>26s}")
     if rollout.get("plastic"):
         lines += [f"plastic    {line}" for line in plastic_lines(rollout["plastic"])]
     if rollout.get("theory"):
@@ -494,13 +498,13 @@ def markdown_report(plan: Plan, analysis: dict, rollout: dict | None, figures: l
             f"({rollout['steps']} steps). Verdict: **{'passed' if rollout['passed'] else 'failed'}**; the grasp "
             f"{'holds' if rollout['grasp_holds'] else 'does not hold'} (contact, normal force, friction, slip).",
             "",
-            "| check | value | limit | unit | result |",
-            "|---|---|---|---|---|",
+            "| check | value | passes if | limit | unit | result |",
+            "|---|---|---|---|---|---|",
         ]
         for c in rollout["checks"]:
             parts.append(
-                f"| {c['name']} | {_num(c['value'], '.5g')} | {_num(c['limit'], '.5g')} | {c['unit']} | "
-                f"{'pass' if c['passed'] else '**FAIL**'} |"
+                f"| {c['name']} | {_num(c['value'], '.5g')} | {'≥' if c.get('sense') == 'min' else '≤'} | "
+                f"{_num(c['limit'], '.5g')} | {c['unit']} | {'pass' if c['passed'] else '**FAIL**'} |"
             )
         parts.append("")  # a Markdown table ends at a blank line
         if rollout.get("ramp_max_friction_ratio") is not None:

@@ -654,14 +654,24 @@ def _plot_map(result: SynthesisResult, path) -> None:
     mesh = ax.pcolormesh(np.degrees(psis), stations, shown, shading="nearest", cmap="viridis")
     fig.colorbar(mesh, ax=ax, label=f"{result.objective} (best q_2 of the grid; blank: infeasible)")
     b = result.baseline
-    ax.plot(np.degrees(b.approach_rad), b.station_m, "w^", ms=9, label="the scenario's grasp")
+    # White glyphs edged in black: seen on the dark map and on the legend's white box alike.
+    edge = {"mec": "k", "mew": 1.0}
+    ax.plot(np.degrees(b.approach_rad), b.station_m, "^", mfc="w", ms=9, label="the scenario's grasp", **edge)
+    labelled = set()
     for c, passed, _ in result.candidates:
-        ax.plot(np.degrees(c.approach_rad), c.station_m, "o", mfc="none", mec="r" if passed is False else "w", ms=9)
+        kind = "validated: failed its rollout" if passed is False else "validated: passed"
+        ax.plot(
+            np.degrees(c.approach_rad), c.station_m, "o", mfc="none", mec="r" if passed is False else "w", mew=2.0,
+            ms=9, label=None if kind in labelled else kind,
+        )  # fmt: skip
+        labelled.add(kind)
     if result.best is not None:
-        ax.plot(np.degrees(result.best.approach_rad), result.best.station_m, "w*", ms=14, label="chosen")
+        ax.plot(
+            np.degrees(result.best.approach_rad), result.best.station_m, "*", mfc="w", ms=14, label="chosen", **edge
+        )
     ax.set_xlabel("approach angle psi (deg)")
     ax.set_ylabel("grasp station (m)")
-    ax.legend(fontsize=8, loc="lower right")
+    ax.legend(fontsize=8, loc="lower right", facecolor="0.55", framealpha=0.9)  # grey: white and red rings show
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)

@@ -1,6 +1,6 @@
 """One sweep case, and a chunk of cases: a scenario in, one flat row of figures and verdicts out.
 
-:func:`run_case` is the unit of a sweep: an analysis-only case is the exact force optimum and the beam
+:func:`sweep_case` is the unit of a sweep: an analysis-only case is the exact force optimum and the beam
 assessment, a rollout case the pipeline's :func:`~yieldgrasp.pipeline.run_case` (plan, rollout, checks) without
 plots or snapshot. :func:`run_chunk` runs a chunk in a worker: it builds every scenario with
 :func:`~yieldgrasp.scenario.with_overrides`, records a case that raises with its message, and solves the
@@ -193,8 +193,12 @@ def rollout_row(scn: Scenario) -> dict[str, Any]:
     return row | _rollout_figures(art.result)
 
 
-def run_case(scenario: Scenario, analysis_only: bool) -> dict[str, Any]:
-    """One case: figures and verdicts as a flat dict of plain values (``holds``, ``yields`` among them)."""
+def sweep_case(scenario: Scenario, analysis_only: bool) -> dict[str, Any]:
+    """One sweep case: figures and verdicts as a flat dict of plain values (``holds``, ``yields`` among them).
+
+    Named apart from :func:`yieldgrasp.pipeline.run_case` (a whole run with its report, plots and snapshot): this
+    is the row a sweep keeps (it was ``yieldgrasp.sweep.run_case`` too).
+    """
     return analysis_row(scenario) if analysis_only else rollout_row(scenario)
 
 
@@ -268,7 +272,7 @@ def run_chunk(chunk: Chunk, case_fn: Callable[[Scenario, bool], dict] | None = N
 
     Args:
         chunk: The chunk.
-        case_fn: The per-case function (default :func:`run_case`); with one given, no batching.
+        case_fn: The per-case function (default :func:`sweep_case`); with one given, no batching.
 
     Returns:
         Rows with ``case``, the override values, ``status``, ``error_type``, ``error`` and the figures.
@@ -277,7 +281,7 @@ def run_chunk(chunk: Chunk, case_fn: Callable[[Scenario, bool], dict] | None = N
     if chunk.analysis_only and case_fn is None:
         figures = _analysis_chunk(base, chunk)
     else:
-        fn = case_fn or run_case
+        fn = case_fn or sweep_case
         figures = {}
         for index, overrides in chunk.cases:
             figures[index] = _guard(lambda o=overrides: fn(with_overrides(base, dict(o)), chunk.analysis_only))

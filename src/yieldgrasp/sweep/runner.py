@@ -80,7 +80,7 @@ def run_sweep(
         analysis_only: Stop after the plan (exact optimum and beam assessment; batched where it can).
         address: A Ray cluster's address (``ray`` engine).
         progress: Stream for the progress (a bar on a terminal, lines elsewhere; None: none).
-        case_fn: A picklable ``(scenario, analysis_only) -> dict`` to use instead of :func:`run_case`.
+        case_fn: A picklable ``(scenario, analysis_only) -> dict`` to use instead of :func:`sweep_case`.
         chunk_size: Cases per chunk (default 500 analysis-only, 1 with rollouts); part of the manifest.
         max_cases: The most cases allowed (default :data:`~yieldgrasp.sweep.spec.MAX_CASES`); a rollout sweep's
             worst case is also held to the rollout budget (:func:`~yieldgrasp.sweep.spec.check_sweep_budget`).
