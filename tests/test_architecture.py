@@ -56,6 +56,7 @@ STAGES = {
     "yieldgrasp.plots": 8,
     "yieldgrasp.render": 8,
     "yieldgrasp.pipeline": 9,
+    "yieldgrasp.viewer": 9,
     "yieldgrasp.sweep.spec": 9,  # sweeps and synthesis run many cases of the pipeline
     "yieldgrasp.sweep.store": 9,
     "yieldgrasp.sweep.cases": 9,

@@ -245,6 +245,24 @@ def _cmd_render(args) -> int:
     return EXIT_OK
 
 
+def _cmd_view(args) -> int:
+    from yieldgrasp.scenario import load_scenario_with_sets
+    from yieldgrasp.viewer import view_run, view_scenario
+
+    target = Path(args.target) if args.target else None
+    if target is not None and target.is_dir():
+        if args.set:
+            raise ScenarioError(["--set changes a scenario; a run folder is replayed as it was recorded"])
+        view_run(
+            target, speed=args.speed, loop=not args.no_loop, duration_s=args.duration, show_ui=not args.no_ui,
+            at_s=args.at,
+        )  # fmt: skip
+    else:
+        scenario = load_scenario_with_sets(args.target, args.set)
+        view_scenario(scenario, duration_s=args.duration, show_ui=not args.no_ui)
+    return EXIT_OK
+
+
 def _cmd_bench(args) -> int:
     from yieldgrasp.bench import BENCH_SECTIONS, format_bench, run_bench
     from yieldgrasp.progress import for_args
@@ -357,6 +375,16 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_sweep_parser(sub)
     add_synthesize_parser(sub)
+    s = sub.add_parser("view", help="replay a run folder, or show a scenario's scene, in MuJoCo's viewer")
+    s.add_argument("target", nargs="?", default=None, help="a run folder, or a packaged name or .toml (default: paper)")
+    s.add_argument("--speed", type=float, default=1.0, help="simulated seconds per second of replay (default 1)")
+    s.add_argument("--no-loop", action="store_true", help="stop at the last sample instead of starting again")
+    s.add_argument("--duration", type=float, default=None, help="close the window after this many seconds")
+    s.add_argument("--no-ui", action="store_true", help="hide the viewer's menus (the scene alone)")
+    s.add_argument("--at", type=float, default=None, help="start paused at this simulated time (s); space plays")
+    add_set_option(s)
+    add_verbosity_options(s)
+    s.set_defaults(func=_cmd_view)
     s = sub.add_parser("bench", help="benchmarks: optimizer, rollout, rendering, scaling")
     s.add_argument("--json", action="store_true")
     s.add_argument("--quick", action="store_true", help="a short smoke run")

@@ -464,52 +464,21 @@ def lean_render_model(model, width: int, height: int, shadows: bool):
     return m
 
 
-class SceneRenderer:
-    """Owns a MuJoCo renderer for one model and draws yieldgrasp's overlays.
+class Glyphs:
+    """yieldgrasp's overlays, added to any MuJoCo scene: no GL context of their own.
+
+    The stress-coloured rod, force arrows, friction cones, the limits, the fibre beam's yield and springback: the
+    off-screen renderer and the interactive viewer draw through the same methods.
 
     Args:
-        model: Compiled model (from ``scene.xml``).
-        width, height: Frame size in pixels.
-        shadows: Shadows cost about three times the frame on a CPU renderer; off by default.
+        model: Compiled model.
         limits: What :func:`rod_stress_ratios` reads, plus ``max_deflection_m``, ``max_twist_rad`` and
             ``palm_body`` for the limit overlays (:meth:`RenderInput.stress_limits`).
-        samples: Multisamples of the off-screen buffer (0: none, the video default; 4: stills).
-        lean: Draw from :func:`lean_render_model`'s copy of the model (video frames); False draws the model
-            as it is (stills, and the bare renderer of ``yieldgrasp bench``).
-
-    Raises:
-        RenderError: No GL context can be made.
     """
 
-    def __init__(
-        self,
-        model,
-        width: int = 640,
-        height: int = 480,
-        shadows: bool = False,
-        limits: dict | None = None,
-        samples: int = STILL_SAMPLES,
-        lean: bool = False,
-    ):
+    def __init__(self, model, limits: dict | None = None):
         self.mujoco = mujoco = _import_mujoco()
         self.model = model
-        drawn = lean_render_model(model, width, height, shadows) if lean else model
-        drawn.vis.global_.offwidth = max(drawn.vis.global_.offwidth, width)
-        drawn.vis.global_.offheight = max(drawn.vis.global_.offheight, height)
-        kept = drawn.vis.quality.offsamples
-        drawn.vis.quality.offsamples = samples  # read once, when the GL context is made; the model is restored
-        # yieldgrasp draws its text with Pillow: a lean context builds MuJoCo's smallest font only.
-        font = mujoco.mjtFontScale.mjFONTSCALE_50 if lean else mujoco.mjtFontScale.mjFONTSCALE_150
-        try:
-            self.renderer = mujoco.Renderer(drawn, height=height, width=width, font_scale=font)
-        except Exception as exc:  # the GL stack fails in many ways (ctypes, EGL, OSMesa)
-            raise RenderError(
-                f"cannot create an off-screen GL context with MUJOCO_GL={_gl.BACKEND}: {exc}; {INSTALL_HINT}"
-            ) from None
-        finally:
-            drawn.vis.quality.offsamples = kept
-        self.width, self.height, self.samples = width, height, samples
-        self.shadows = shadows
         self.limits = limits or {}
         self.option = mujoco.MjvOption()
         self.option.flexgroup[:] = 0  # the rod is drawn per edge, coloured by stress
@@ -518,24 +487,7 @@ class SceneRenderer:
         self.flex_id = 0
         #: A plastic run's ghost and rest line (:func:`springback_of`), set by the caller; None draws neither.
         self.springback: Springback | None = None
-        self._cameras: dict[str, int] = {}
         self._segments: frozenset[int] | None = None  # the fibre beam's segment geoms, found on first use
-
-    def close(self) -> None:
-        """Free the GL context."""
-        self.renderer.close()
-
-    def camera_id(self, camera: str) -> int:
-        """The model's camera ``camera`` (or the hand's), cached."""
-        if camera not in self._cameras:
-            mujoco = self.mujoco
-            cam_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
-            if cam_id < 0:
-                cam_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, f"{HAND_PREFIX}{camera}")
-            if cam_id < 0:
-                raise RenderError(f"the model has no camera {camera!r}")
-            self._cameras[camera] = cam_id
-        return self._cameras[camera]
 
     def _add(self, scene, gtype, size, pos, mat, rgba):
         if scene.ngeom >= scene.maxgeom:
@@ -674,6 +626,71 @@ class SceneRenderer:
                 a = sgn * lim["max_twist_rad"]
                 d = R @ np.array([math.sin(a), -math.cos(a), 0.0])
                 self._connector(scene, mujoco.mjtGeom.mjGEOM_CAPSULE, 0.0004, o, o + r * d, _TWIST_RGBA)
+
+
+class SceneRenderer(Glyphs):
+    """Owns a MuJoCo renderer for one model and draws yieldgrasp's overlays.
+
+    Args:
+        model: Compiled model (from ``scene.xml``).
+        width, height: Frame size in pixels.
+        shadows: Shadows cost about three times the frame on a CPU renderer; off by default.
+        limits: What :func:`rod_stress_ratios` reads, plus ``max_deflection_m``, ``max_twist_rad`` and
+            ``palm_body`` for the limit overlays (:meth:`RenderInput.stress_limits`).
+        samples: Multisamples of the off-screen buffer (0: none, the video default; 4: stills).
+        lean: Draw from :func:`lean_render_model`'s copy of the model (video frames); False draws the model
+            as it is (stills, and the bare renderer of ``yieldgrasp bench``).
+
+    Raises:
+        RenderError: No GL context can be made.
+    """
+
+    def __init__(
+        self,
+        model,
+        width: int = 640,
+        height: int = 480,
+        shadows: bool = False,
+        limits: dict | None = None,
+        samples: int = STILL_SAMPLES,
+        lean: bool = False,
+    ):
+        Glyphs.__init__(self, model, limits)
+        mujoco = self.mujoco
+        drawn = lean_render_model(model, width, height, shadows) if lean else model
+        drawn.vis.global_.offwidth = max(drawn.vis.global_.offwidth, width)
+        drawn.vis.global_.offheight = max(drawn.vis.global_.offheight, height)
+        kept = drawn.vis.quality.offsamples
+        drawn.vis.quality.offsamples = samples  # read once, when the GL context is made; the model is restored
+        # yieldgrasp draws its text with Pillow: a lean context builds MuJoCo's smallest font only.
+        font = mujoco.mjtFontScale.mjFONTSCALE_50 if lean else mujoco.mjtFontScale.mjFONTSCALE_150
+        try:
+            self.renderer = mujoco.Renderer(drawn, height=height, width=width, font_scale=font)
+        except Exception as exc:  # the GL stack fails in many ways (ctypes, EGL, OSMesa)
+            raise RenderError(
+                f"cannot create an off-screen GL context with MUJOCO_GL={_gl.BACKEND}: {exc}; {INSTALL_HINT}"
+            ) from None
+        finally:
+            drawn.vis.quality.offsamples = kept
+        self.width, self.height, self.samples = width, height, samples
+        self.shadows = shadows
+        self._cameras: dict[str, int] = {}
+
+    def close(self) -> None:
+        """Free the GL context."""
+        self.renderer.close()
+
+    def camera_id(self, camera: str) -> int:
+        """The model's camera ``camera`` (or the hand's), cached."""
+        if camera not in self._cameras:
+            mujoco = self.mujoco
+            cam_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
+            if cam_id < 0:
+                cam_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, f"{HAND_PREFIX}{camera}")
+            if cam_id < 0:
+                raise RenderError(f"the model has no camera {camera!r}")
+            self._cameras[camera] = cam_id
+        return self._cameras[camera]
 
     def render(self, data, camera: str, frame: FrameData | None = None) -> np.ndarray:
         """Render one frame (height, width, 3) uint8 with the overlays."""
