@@ -444,3 +444,17 @@ def test_a_failed_runs_frames_carry_its_verdict(saved_run, tmp_path):
     write_run(artifacts, folder)
     saved = load_run(folder.commit())
     assert saved.verdict == live.verdict and saved.verdict.startswith("verdict: FAIL ")
+
+
+def test_every_glyph_has_a_legend_with_the_force_scale():
+    """Issue 24: no force scale, cones and limits unlabelled. Each camera's band says what its glyphs mean."""
+    from yieldgrasp.render import ARROW_SCALE_M_PER_N, glyph_legend
+
+    side, close = "\n".join(glyph_legend("side", True)), "\n".join(glyph_legend("closeup", False))
+    assert f"10 mm = {0.01 / ARROW_SCALE_M_PER_N['side']:.3g} N" in side and "12.5 N" in side
+    assert "plate: deflection limit" in side and "cones" not in side and "blue 0 to red 1" in side
+    assert "40 N" in close and "cones: friction" in close and "red lines: twist limit" in close
+    assert "sigma_eq" not in close  # the fibre beam is coloured by yield, whose legend is its own line
+    viewer = "\n".join(glyph_legend("viewer", True))
+    assert all(w in viewer for w in ("cones", "plate", "twist"))
+    assert all(len(line) <= 48 for cam in ("side", "closeup", "viewer") for line in glyph_legend(cam, True))

@@ -332,6 +332,10 @@ def _import_mujoco():
 FIBRE_BEAM_NAME = "pbeam"
 #: The text band's legend line in the frames of a plastic run (the colours are fibre_beam.YIELDED_RGBA, below).
 YIELD_LEGEND = "red: yielded   ghost: at peak load   grey lines: the straight beam"
+#: The longest legend line (characters): what the band's font fits across a 480-pixel camera of the snapshot.
+LEGEND_LINE_CHARS = 48
+#: Frames at least this tall carry the glyph legend line (in a smaller one the band would cover the beam).
+LEGEND_MIN_HEIGHT_PX = 400
 _GHOST_RGBA = np.array([0.92, 0.92, 0.85, 0.3], np.float32)
 _REST_RGBA = np.array([0.7, 0.7, 0.7, 1.0], np.float32)
 
@@ -713,18 +717,48 @@ class SceneRenderer(Glyphs):
             self._fade_overhang(scene, data, rod)
         pixels = r.render()
         if frame is not None:
-            pixels = overlay_text(pixels, frame_lines(frame, camera))
+            pixels = overlay_text(pixels, frame_lines(frame, camera, legend=self.height >= LEGEND_MIN_HEIGHT_PX))
         return pixels
 
 
-def frame_lines(frame: FrameData, camera: str) -> list[str]:
-    """The text band's lines: time and load, motion (and the springback), the worst check, a plastic run's legend."""
+def glyph_legend(camera: str, flex_rod: bool) -> list[str]:
+    """What every glyph of a camera's frame means, with the force arrows' scale: short lines that fit a frame.
+
+    ``viewer``: the side view's arrows, the cones and both limits, as :mod:`yieldgrasp.viewer` draws them.
+    """
+    scale = ARROW_SCALE_M_PER_N.get(camera, ARROW_SCALE_M_PER_N["side"])
+    parts = [f"arrows: force, 10 mm = {0.01 / scale:.3g} N"]
+    if camera in ("closeup", "viewer"):
+        parts.append("cones: friction")
+    if camera in ("side", "viewer"):
+        parts.append("plate: deflection limit")
+    if camera in ("closeup", "viewer"):
+        parts.append("red lines: twist limit")
+    lines: list[str] = []
+    for part in parts:  # greedy, LEGEND_LINE_CHARS a line: the band's text must fit a 480-pixel camera
+        if lines and len(lines[-1]) + 2 + len(part) <= LEGEND_LINE_CHARS:
+            lines[-1] += "; " + part
+        else:
+            lines.append(part)
+    if flex_rod:
+        lines.append("rod colour: sigma_eq / S_y, blue 0 to red 1")
+    return [line for line in lines if line]
+
+
+def frame_lines(frame: FrameData, camera: str, legend: bool = True) -> list[str]:
+    """The text band's lines.
+
+    Time and load, motion (and the springback), the worst check, the verdict, what the glyphs mean (``legend``:
+    frames too small for another line leave it out), a plastic run's legend.
+    """
     motion = f"deflection {frame.deflection_m * 100:6.2f} cm   twist {math.degrees(frame.twist_rad):6.3f} deg"
     if frame.springback_m is not None:
         motion += f"   springback {frame.springback_m * 100:5.2f} cm"
     lines = [f"t = {frame.time_s:5.2f} s   load {100 * frame.load_fraction:5.1f} %   [{camera}]", motion, frame.worst]
     if frame.verdict:  # the run's own verdict, so a picture of a failed run never reads "ok" alone
         lines.append(frame.verdict)
+    if legend:
+        lines += glyph_legend(camera, flex_rod=frame.yielded_joints is None)
     return lines if frame.yielded_joints is None else [*lines, YIELD_LEGEND]
 
 
