@@ -86,7 +86,8 @@ def passive_figure(ts, meta: PlotInput):
             label=f"judged (end of hold): {'pass' if ok else 'FAIL'}",
         )
         ax.set_ylabel(f"xi_{i + 1} (N)")
-    axes[0, 0].legend(loc="best", fontsize=7)
+    if p:  # an MJCF hand's pads have no passive internal force: its one panel says so and has no legend
+        axes[0, 0].legend(loc="best", fontsize=7)
     axes[0, 0].set_title("Passive internal force xi = P^T (f - f_planned): simulated against the plan")
     fig.tight_layout()
     return fig
