@@ -179,3 +179,24 @@ def test_synthesis_counts_its_evaluations_on_the_progress():
     res = synthesize(load_scenario("paper"), grid=(2, 2, 1), maxiter=0, top=1, rollouts=False, progress=factory)
     search = next(p for p in made if p.unit == "evaluations")
     assert search.done == res.evaluations > 0 and "synthesize paper: search" in search.stream.getvalue()
+
+
+def test_synthesize_keeps_to_runs_folder_rules_before_it_searches(tmp_path, monkeypatch, capsys):
+    """Issue 26: synthesize --out mine overwrote mine/candidates.csv; --out . wrote beside the user's files. The
+    folder is now refused before the search (which would take minutes), and nothing is written."""
+    from yieldgrasp import synthesis
+    from yieldgrasp.cli import main
+
+    monkeypatch.setattr(synthesis, "synthesize", lambda *a, **k: pytest.fail("searched before refusing"))
+    monkeypatch.chdir(tmp_path)
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "candidates.csv").write_text("the user's own table\n")
+    assert main(["synthesize", "paper", "--out", "mine"]) == 2
+    assert "exists; choose another --out or pass --force" in capsys.readouterr().err
+    assert main(["synthesize", "paper", "--out", "mine", "--force"]) == 2
+    assert "was not written by yieldgrasp" in capsys.readouterr().err
+    assert (mine / "candidates.csv").read_text() == "the user's own table\n"
+    assert main(["synthesize", "paper", "--out", ".", "--force"]) == 2
+    assert "working folder" in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["mine"]  # no temporary folder or lock left behind

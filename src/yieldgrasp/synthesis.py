@@ -728,13 +728,18 @@ def _baseline_margins(scenario: Scenario, result: SynthesisResult) -> list[float
     return [own, result.friction_margin][: len(result.baselines)]
 
 
-def write_synthesis(result: SynthesisResult, scenario: Scenario, folder) -> dict[str, Any]:
-    """Write ``synthesized.toml`` (when a candidate passed), ``candidates.csv``, ``synthesis.json`` and the plots."""
+def write_synthesis(result: SynthesisResult, scenario: Scenario, folder, final=None) -> dict[str, Any]:
+    """Write ``synthesized.toml`` (when a candidate passed), ``candidates.csv``, ``synthesis.json`` and the plots.
+
+    ``final``: where ``folder`` will be moved (a :class:`~yieldgrasp.runfolder.RunFolder`'s temporary folder is
+    committed there); the summary names the files there. None: ``folder`` itself.
+    """
     import csv
     import json
     from pathlib import Path
 
     out = Path(folder)
+    named = Path(final) if final is not None else out
     out.mkdir(parents=True, exist_ok=True)
     rows = [_candidate_row(c, p, v) for c, p, v in result.candidates]
     with open(out / "candidates.csv", "w", newline="") as fh:
@@ -764,7 +769,7 @@ def write_synthesis(result: SynthesisResult, scenario: Scenario, folder) -> dict
         ],
         "best": None if result.best is None else _candidate_row(result.best, True, "passed"),
         "candidates": rows,
-        "files": {k: str(v) for k, v in files.items()},
+        "files": {k: str(named / Path(v).name) for k, v in files.items()},
     }
     files["summary"].write_text(json.dumps(summary, indent=1, allow_nan=True), encoding="utf-8")
     return summary
@@ -783,6 +788,7 @@ def add_synthesize_parser(subparsers):
     add_verbosity_options(s)
     s.add_argument("--objective", choices=OBJECTIVES, default="torque")
     s.add_argument("--out", help="output folder (default: synthesis/<scenario name>)")
+    s.add_argument("--force", action="store_true", help="replace an existing output folder that yieldgrasp wrote")
     s.add_argument("--seed", type=int, default=0)
     s.add_argument("--top", type=int, default=3, help="passing candidates wanted (validation stops there)")
     s.add_argument("--budget", type=int, default=12, help="most candidate rollouts (default 12)")
@@ -801,15 +807,25 @@ def cmd_synthesize(args) -> int:
     from pathlib import Path
 
     from yieldgrasp.progress import for_args
+    from yieldgrasp.runfolder import RunFolder
     from yieldgrasp.scenario import load_scenario_with_sets
 
     scn = load_scenario_with_sets(args.scenario, args.set)
-    result = synthesize(
-        scn, objective=args.objective, seed=args.seed, top=args.top, budget=args.budget,
-        min_friction_margin=args.min_friction_margin,
-        progress=lambda total, label, unit: for_args(args, total, label, unit),
-    )  # fmt: skip
-    summary = write_synthesis(result, scn, Path(args.out) if args.out else Path("synthesis") / scn.name)
+    out = Path(args.out) if args.out else Path("synthesis") / scn.name
+    # run's rules for every folder yieldgrasp writes (issue 26): a taken or foreign folder is refused before the
+    # search, a lock keeps two writers apart, and the results appear at once (a temporary folder, committed).
+    folder = RunFolder(out, force=args.force)
+    try:
+        result = synthesize(
+            scn, objective=args.objective, seed=args.seed, top=args.top, budget=args.budget,
+            min_friction_margin=args.min_friction_margin,
+            progress=lambda total, label, unit: for_args(args, total, label, unit),
+        )  # fmt: skip
+        summary = write_synthesis(result, scn, folder.tmp, final=out)
+        folder.commit()
+    except BaseException:
+        folder.abort()
+        raise
     print(f"{scn.name}: objective {result.objective}, {result.evaluations} evaluations, "
           f"candidates planned with friction margin {result.friction_margin:g}")  # fmt: skip
     for row in summary["baselines"]:
