@@ -94,3 +94,13 @@ def test_a_rerun_without_out_keeps_the_earlier_run(tmp_path, monkeypatch, capsys
     assert (tmp_path / "runs" / "paper-elastic-2" / "report.json").exists()
     assert main([*args, "--force"]) == first  # --force still replaces runs/<name> itself
     assert sorted(p.name for p in (tmp_path / "runs").iterdir()) == ["paper-elastic", "paper-elastic-2"]
+
+
+def test_render_never_replaces_the_run_it_renders(tmp_path, capsys):
+    """Issue 26: render RUN --out RUN (--force) replaced the source run."""
+    run = tmp_path / "run"
+    run.mkdir()
+    for out in (run, tmp_path):
+        assert main(["render", str(run), "--out", str(out), "--force"]) == 2
+        assert "the render never replaces its source" in capsys.readouterr().err
+    assert run.is_dir() and (tmp_path / "run").exists()

@@ -173,3 +173,29 @@ def test_settings_defaults_are_the_schema_defaults():
         assert set(fields) == set(SCHEMA[section]), section
         for key, (_, _, default) in SCHEMA[section].items():
             assert fields[key] == default, f"{section}.{key}"
+
+
+def test_an_mjcf_hand_path_relative_to_its_file_survives_overrides(tmp_path, monkeypatch):
+    """Issue 26: with_overrides lost the scenario file's folder, so a hand model path relative to it broke every
+    sweep case and synthesis candidate (read from the working folder instead)."""
+    import os
+
+    from yieldgrasp.hands.menagerie import resolve_model
+    from yieldgrasp.scenario import scenario_text
+
+    repo_model = Path(__file__).parents[1] / "models" / "menagerie" / "robotiq_2f85" / "2f85.xml"
+    folder = tmp_path / "mine"
+    folder.mkdir()
+    relative = os.path.relpath(repo_model, folder)
+    text = scenario_text("robotiq-2f85").replace('model = "menagerie:robotiq_2f85"', f'model = "{relative}"')
+    (folder / "hand.toml").write_text(text)
+    scn = load_scenario(str(folder / "hand.toml"))
+    assert resolve_model(scn.hand_config.model, scn.hand_config.base_dir).resolve() == repo_model.resolve()
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    case = with_overrides(scn, {"contacts.friction_coefficient": 0.9})
+    assert Path(case.hand_config.model).is_absolute()
+    assert resolve_model(case.hand_config.model, case.hand_config.base_dir).resolve() == repo_model.resolve()
+    again = with_overrides(case, {"contacts.friction_coefficient": 0.8})  # an override of an override
+    assert again.hand_config.model == case.hand_config.model

@@ -228,10 +228,16 @@ def _cmd_render(args) -> int:
 
     check_video_options(args.fps, args.speed, args.width, args.height)
     src = Path(args.run_dir)
+    out = Path(args.out) if args.out else src / "render"
+    o, r = out.resolve(), src.resolve()
+    if o == r or o in r.parents:  # --force would replace the run being rendered (issue 26)
+        raise OutputError(
+            f"--out {out} is the run folder {src} or holds it; the render never replaces its source: choose another "
+            f"--out (default: {src / 'render'})"
+        )
     run = load_run(src)
     t = run.timeseries["time_s"]
     _check_videos(args, float(t[-1] - t[0]))
-    out = Path(args.out) if args.out else src / "render"
     folder = RunFolder(out, force=args.force)
     try:
         stats = _videos(run, folder, args, sys.stdout)

@@ -1115,6 +1115,7 @@ def with_overrides(scenario: Scenario, overrides: dict[str, Any], name: str | No
         ScenarioError: Every unknown key and bad value, at once.
     """
     data = _toml_data(scenario.text)
+    _anchor_hand_model(data, scenario)
     problems = [p for key, value in overrides.items() if (p := _apply(data, key, value))]
     source = f"{scenario.source} with {', '.join(f'{k}={_plain(v)!r}' for k, v in overrides.items())}"
     if problems:
@@ -1124,6 +1125,21 @@ def with_overrides(scenario: Scenario, overrides: dict[str, Any], name: str | No
     header = f"# {data.get('name', scenario.name)}: {source}\n"
     # dump_toml reads back exactly (tests/test_scenario_values.py), so the data stand for the text's own parse.
     return parse_scenario(header + dump_toml(data), source=source, data=data)
+
+
+def _anchor_hand_model(data: dict, scenario: Scenario) -> None:
+    """Make an MJCF hand's relative ``model`` path absolute, from the folder the base scenario was read from.
+
+    The copy's source is no file (``... with key=value``), so a path relative to the scenario file would else be read
+    from the working folder: every sweep case and synthesis candidate of such a scenario failed (issue 26).
+    """
+    hand = data.get("hand")
+    cfg = scenario.hand_config
+    if not isinstance(hand, dict) or cfg is None or cfg.base_dir is None:
+        return
+    model = hand.get("model")
+    if isinstance(model, str) and not model.startswith("menagerie:") and not Path(model).is_absolute():
+        hand["model"] = str(Path(cfg.base_dir) / model)
 
 
 _BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
