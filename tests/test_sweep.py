@@ -524,3 +524,24 @@ def test_the_summary_carries_sensitivity_and_the_sweep_draws_its_plot(tmp_path):
     assert held is None or held > sens["beam.youngs_modulus_pa"]["holds"]  # friction decides feasibility here
     if any(v is not None for per in sens.values() for v in per.values()):
         assert res.files["sensitivity"].stat().st_size > 5000
+
+
+def test_a_sweep_never_writes_into_a_users_folder_or_outside_its_own(tmp_path, monkeypatch, capsys):
+    """Issue 26: --out mine overwrote mine/results.csv; --out . wrote into the working folder; name = '../escaped'
+    wrote outside sweeps/."""
+    monkeypatch.chdir(tmp_path)
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "results.csv").write_text("the user's own\n")
+    assert main(["sweep", "paper-uncertainty", "--analysis-only", "--out", "mine", "-q"]) == 2
+    assert "holds files but no sweep (no manifest.json)" in capsys.readouterr().err
+    assert sorted(p.name for p in mine.iterdir()) == ["results.csv"]
+    assert main(["sweep", "paper-uncertainty", "--analysis-only", "--out", ".", "-q"]) == 2
+    assert "is the working folder" in capsys.readouterr().err
+    (tmp_path / "afile").write_text("x")
+    assert main(["sweep", "paper-uncertainty", "--analysis-only", "--out", "afile", "-q"]) == 2
+    assert "is a file, not a folder" in capsys.readouterr().err
+    for name in ("../escaped", "", "/abs"):
+        with pytest.raises(ScenarioError, match="it names the folder sweeps/<name>"):
+            parse_sweep(f'name = "{name}"\nscenario = "paper"\n[parameters."beam.length_m"]\nvalues = [0.4]')
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["afile", "mine"]

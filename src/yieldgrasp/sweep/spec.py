@@ -44,6 +44,8 @@ from yieldgrasp.exceptions import RunBudgetError, ScenarioError
 from yieldgrasp.scenario import (
     FLOATS,
     MAX_VERTEX_STEPS,
+    NAME_PATTERN,
+    NAME_RULE,
     SCHEMA,
     Scenario,
     check_rollout_budget,
@@ -400,6 +402,11 @@ def _top_problems(data: dict) -> list[str]:
     for k, rule in (("name", "a string"), ("description", "a string")):
         if k in data and not isinstance(data[k], str):
             p.append(f"{k} = {data[k]!r} must be {rule}")
+    if isinstance(data.get("name"), str) and not NAME_PATTERN.fullmatch(data["name"]):
+        # It names the default folder sweeps/<name>: '../escaped', an absolute path or '' would write elsewhere.
+        p.append(
+            f"name = {data['name']!r} is not allowed: it names the folder sweeps/<name>, so it must be {NAME_RULE}"
+        )
     for k in ("samples", "seed"):
         v = data.get(k, 1 if k == "samples" else 0)
         if not isinstance(v, int) or isinstance(v, bool) or v < (1 if k == "samples" else 0):

@@ -37,6 +37,30 @@ def atomic_write(path: Path, data: bytes) -> None:
         raise
 
 
+def _check_folder(folder: Path, manifest: Path) -> None:
+    """Refuse an output folder that is not a sweep's.
+
+    The working folder or one above it, a file, or a folder that holds files but no manifest.json (a user's: its
+    results.csv and summary.json would be overwritten).
+
+    Raises:
+        OutputError: Naming the folder and the fix.
+    """
+    if folder.exists() and not folder.is_dir():
+        raise OutputError(f"--out {folder} is a file, not a folder: choose another --out")
+    cwd, target = Path.cwd().resolve(), folder.resolve()
+    if target == cwd or target in cwd.parents:
+        raise OutputError(
+            f"--out {folder} is the working folder or holds it; a sweep writes manifest.json, parts/ and results.* "
+            "into its folder: choose a new one (default: sweeps/<name>)"
+        )
+    if folder.is_dir() and not manifest.exists() and any(folder.iterdir()):
+        raise OutputError(
+            f"{folder} holds files but no sweep (no manifest.json), so yieldgrasp will not write there: choose another "
+            "--out, or move the files away yourself"
+        )
+
+
 class SweepStore:
     """The output folder of one sweep.
 
@@ -55,6 +79,7 @@ class SweepStore:
         self.parts = self.folder / "parts"
         self.manifest = {**manifest, "format": FORMAT}
         path = self.folder / "manifest.json"
+        _check_folder(self.folder, path)
         if path.exists():
             old = json.loads(path.read_text(encoding="utf-8"))
             if not resume:
