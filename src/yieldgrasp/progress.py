@@ -108,9 +108,21 @@ def add_verbosity_options(parser) -> None:
     parser.add_argument("-v", "--verbose", action="store_true", help="a progress line every second, even on a terminal")
 
 
+#: Seconds between lines with ``-v``.
+VERBOSE_LINE_INTERVAL_S = 1.0
+
+
+def make(
+    total: int, stream: TextIO | None, label: str, unit: str = "cases", *, already: int = 0, verbose: bool = False
+) -> Progress:
+    """A progress on ``stream`` (None: silent); ``verbose``: whole lines every second, even on a terminal (``-v``)."""
+    if verbose and stream is not None:
+        return Progress(total, stream, label, unit, already=already, tty=False, line_interval_s=VERBOSE_LINE_INTERVAL_S)
+    return Progress(total, stream, label, unit, already=already)
+
+
 def for_args(args, total: int, label: str, unit: str = "cases", already: int = 0) -> Progress:
-    """The progress a command's ``-q``/``-v`` options ask for, on stderr."""
+    """The progress a command's ``-q``/``-v`` options ask for, on stderr (:func:`make`)."""
     quiet = getattr(args, "quiet", False) or getattr(args, "no_progress", False)
-    if getattr(args, "verbose", False):
-        return Progress(total, sys.stderr, label, unit, already=already, tty=False, line_interval_s=1.0)
-    return Progress(total, None if quiet else sys.stderr, label, unit, already=already)
+    verbose = getattr(args, "verbose", False)
+    return make(total, None if quiet and not verbose else sys.stderr, label, unit, already=already, verbose=verbose)

@@ -16,7 +16,7 @@ import sys
 from pathlib import Path
 
 from yieldgrasp.exceptions import YieldGraspError
-from yieldgrasp.progress import LINE_INTERVAL_S, add_verbosity_options
+from yieldgrasp.progress import add_verbosity_options
 from yieldgrasp.scenario import MAX_VERTEX_STEPS
 from yieldgrasp.sweep.engines import ENGINES
 
@@ -45,22 +45,6 @@ def add_sweep_parser(subparsers) -> argparse.ArgumentParser:
     )  # fmt: skip
     s.set_defaults(func=cmd_sweep)
     return s
-
-
-class _Lines:
-    """A stream that says it is no terminal, so the progress is written as lines (``-v``)."""
-
-    def __init__(self, stream):
-        self.stream = stream
-
-    def isatty(self) -> bool:
-        return False
-
-    def write(self, text: str) -> int:
-        return self.stream.write(text)
-
-    def flush(self) -> None:
-        self.stream.flush()
 
 
 def _fmt(p: float | None, ci: list[float] | None = None) -> str:
@@ -127,8 +111,8 @@ def cmd_sweep(args) -> int:
         resume=args.resume,
         analysis_only=args.analysis_only,
         address=args.address,
-        progress=None if args.quiet else (_Lines(sys.stderr) if args.verbose else sys.stderr),
-        progress_line_s=1.0 if args.verbose else LINE_INTERVAL_S,
+        progress=None if args.quiet and not args.verbose else sys.stderr,
+        verbose=args.verbose,
         max_cases=args.max_cases,
         max_vertex_steps=args.max_vertex_steps,
     )

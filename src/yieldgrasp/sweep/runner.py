@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from yieldgrasp.exceptions import YieldGraspError
-from yieldgrasp.progress import LINE_INTERVAL_S, Progress
+from yieldgrasp.progress import make as make_progress
 from yieldgrasp.provenance import package_versions, provenance
 from yieldgrasp.scenario import MAX_VERTEX_STEPS
 from yieldgrasp.sweep.cases import Chunk
@@ -67,7 +67,7 @@ def run_sweep(
     chunk_size: int | None = None,
     max_cases: int | None = None,
     max_vertex_steps: float = MAX_VERTEX_STEPS,
-    progress_line_s: float = LINE_INTERVAL_S,
+    verbose: bool = False,
 ) -> SweepResult:
     """Run a sweep into a folder.
 
@@ -85,8 +85,8 @@ def run_sweep(
         max_cases: The most cases allowed (default :data:`~yieldgrasp.sweep.spec.MAX_CASES`); a rollout sweep's
             worst case is also held to the rollout budget (:func:`~yieldgrasp.sweep.spec.check_sweep_budget`).
         max_vertex_steps: That budget (time steps x rod vertices of one rollout).
-        progress_line_s: Seconds between progress lines when ``progress`` is not a terminal
-            (:class:`~yieldgrasp.progress.Progress`).
+        verbose: The progress as whole lines every second, even on a terminal (``-v``;
+            :func:`yieldgrasp.progress.make`).
 
     Returns:
         The result.
@@ -120,7 +120,7 @@ def run_sweep(
     done = store.done_chunks()
     todo = [c for c in chunks if c.index not in done]
     already = manifest["cases"] - sum(len(c.cases) for c in todo)
-    bar = Progress(manifest["cases"], progress, spec.name, already=already, line_interval_s=progress_line_s)
+    bar = make_progress(manifest["cases"], progress, spec.name, already=already, verbose=verbose)
     if todo:
         stream = run_local(todo, workers, case_fn) if engine == "local" else run_ray(todo, workers, case_fn, address)
         for index, rows in stream:

@@ -79,17 +79,21 @@ def _bins(spec: SweepSpec, key: str, ok: list[dict[str, Any]]) -> list[dict[str,
     return out
 
 
+def _verdicts(rows: list[dict[str, Any]]) -> dict[str, list[bool]]:
+    """Each row's verdicts: ``holds``, ``yields`` and both (what probabilities and sensitivities are of)."""
+    return {
+        "holds": [bool(r["holds"]) for r in rows],
+        "yields": [bool(r["yields"]) for r in rows],
+        "holds_and_yields": [bool(r["holds"]) and bool(r["yields"]) for r in rows],
+    }
+
+
 def _probabilities(rows: list[dict[str, Any]]) -> dict[str, Any]:
     """Each probability with its 95 % Wilson interval (``..._ci95``, [low, high]; None without rows)."""
-    flags = {
-        "p_holds": [bool(r["holds"]) for r in rows],
-        "p_yields": [bool(r["yields"]) for r in rows],
-        "p_holds_and_yields": [bool(r["holds"]) and bool(r["yields"]) for r in rows],
-    }
     out: dict[str, Any] = {}
-    for name, f in flags.items():
+    for verdict, f in _verdicts(rows).items():
         ci = wilson_interval(sum(f), len(f))
-        out[name], out[f"{name}_ci95"] = _p(f), None if ci is None else list(ci)
+        out[f"p_{verdict}"], out[f"p_{verdict}_ci95"] = _p(f), None if ci is None else list(ci)
     return out
 
 
@@ -137,11 +141,7 @@ def first_order_index(x: np.ndarray, y: np.ndarray, bins: int = BINS, discrete: 
 def sensitivity(rows: list[dict[str, Any]], spec: SweepSpec) -> dict[str, dict[str, float | None]]:
     """Per parameter, the first-order index of ``holds``, ``yields`` and both (:func:`first_order_index`)."""
     ok = [r for r in rows if r["status"] == "ok"]
-    verdicts = {
-        "holds": np.array([bool(r["holds"]) for r in ok], dtype=float),
-        "yields": np.array([bool(r["yields"]) for r in ok], dtype=float),
-        "holds_and_yields": np.array([bool(r["holds"]) and bool(r["yields"]) for r in ok], dtype=float),
-    }
+    verdicts = {k: np.array(v, dtype=float) for k, v in _verdicts(ok).items()}
     out = {}
     for p in spec.parameters:
         try:
